@@ -1,0 +1,196 @@
+"""The ``stiffpose`` command (typer).
+
+Exit status: 0 answered; 1 no feasible answer (which target, why); 2 bad input
+(which argument / file / field, what was expected).  A user's mistake never
+prints a traceback.
+"""
+
+from __future__ import annotations
+
+import functools
+import sys
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from . import frames, report
+from .errors import InfeasibleError, InputError, StiffposeError
+from .kinematics import BRANCH_NAMES
+
+app = typer.Typer(add_completion=False, no_args_is_help=True,
+                  help="Posture planning for stiff robot drilling (VJM stiffness model).")
+out = Console()
+err = Console(stderr=True)
+
+JSON = typer.Option(False, "--json", help="Print one JSON object on stdout instead of tables.")
+OUT = typer.Option(None, "--out", help="Folder for result files (written atomically).")
+ROBOT = typer.Option("fanuc_m10ia", "--robot", help="Bundled robot name, robot .toml or .urdf path.")
+DEG = typer.Option(False, "--deg", help="Angles in degrees (input and output).")
+
+
+def guarded(fn):
+    """Map the package's errors to exit codes 2 (bad input) and 1 (infeasible)."""
+    @functools.wraps(fn)
+    def wrapper(*a, **kw):
+        try:
+            return fn(*a, **kw)
+        except InputError as exc:
+            err.print(f"[bold red]error:[/] {exc}", markup=True, highlight=False)
+            raise typer.Exit(2)
+        except InfeasibleError as exc:
+            err.print(f"[bold yellow]infeasible:[/] {exc}", markup=True, highlight=False)
+            raise typer.Exit(1)
+        except StiffposeError as exc:
+            err.print(f"[bold red]error:[/] {exc}", markup=True, highlight=False)
+            raise typer.Exit(1)
+    return wrapper
+
+
+def parse_vec(text: str, n: int, name: str) -> np.ndarray:
+    """``"1,2,3"`` → array of ``n`` finite numbers; errors name the option."""
+    parts = [p for p in str(text).replace(" ", "").split(",") if p != ""]
+    try:
+        v = np.array([float(p) for p in parts])
+    except ValueError:
+        raise InputError(f"{name}: expected {n} comma-separated numbers, got {text!r}") from None
+    if v.shape != (n,):
+        raise InputError(f"{name}: expected {n} comma-separated numbers, got {len(v)} in {text!r}")
+    if not np.all(np.isfinite(v)):
+        raise InputError(f"{name}: expected finite numbers, got {text!r}")
+    return v
+
+
+def _robot(name: str, tool_xyz: Optional[str], tool_rpy: Optional[str], deg: bool):
+    from .robot import load_robot
+    r = load_robot(name)
+    if tool_xyz or tool_rpy:
+        xyz = parse_vec(tool_xyz or "0,0,0", 3, "--tool-xyz")
+        rpy = parse_vec(tool_rpy or "0,0,0", 3, "--tool-rpy")
+        r = r.with_tool(frames.xyz_rpy_to_transform(xyz, np.deg2rad(rpy) if deg else rpy))
+    return r
+
+
+def _emit(result: dict, as_json: bool, outdir: Optional[Path], name: str = "result.json"):
+    text = report.dumps(result)
+    if outdir is not None:
+        report.write_atomic(Path(outdir) / name, text + "\n")
+    if as_json:
+        sys.stdout.write(text + "\n")
+
+
+def _pose_table(T: np.ndarray, deg: bool, title: str) -> Table:
+    u = "deg" if deg else "rad"
+    f = np.rad2deg if deg else (lambda x: x)
+    t = Table(title=title)
+    for c in ("x [m]", "y [m]", "z [m]", f"roll [{u}]", f"pitch [{u}]", f"yaw [{u}]",
+              f"α [{u}]", f"β [{u}]", f"γ [{u}]"):
+        t.add_column(c, justify="right")
+    rpy = f(frames.matrix_to_rpy(T[:3, :3]))
+    abg = f(frames.matrix_to_abg(T[:3, :3]))
+    t.add_row(*[f"{v:.6f}" for v in T[:3, 3]], *[f"{v:.4f}" for v in rpy], *[f"{v:.4f}" for v in abg])
+    return t
+
+
+@app.command()
+@guarded
+def fk(q: str = typer.Argument(..., help="Joint angles q1,…,q6 (URDF convention)."),
+       robot: str = ROBOT, deg: bool = DEG,
+       tool_xyz: Optional[str] = typer.Option(None, help="TCP position in tool0 [m], x,y,z."),
+       tool_rpy: Optional[str] = typer.Option(None, help="TCP roll,pitch,yaw in tool0."),
+       json: bool = JSON, out_dir: Optional[Path] = OUT):
+    """Forward kinematics: the TCP pose in world for joint angles q."""
+    r = _robot(robot, tool_xyz, tool_rpy, deg)
+    qv = parse_vec(q, r.n, "q")
+    qv = np.deg2rad(qv) if deg else qv
+    T = r.fk(qv)
+    f = np.rad2deg if deg else (lambda x: x)
+    res = {"robot": r.name, "q": f(qv), "T_world_tcp": T, "xyz": T[:3, 3],
+           "rpy": f(frames.matrix_to_rpy(T[:3, :3])), "abg": f(frames.matrix_to_abg(T[:3, :3])),
+           "angle_unit": "deg" if deg else "rad"}
+    _emit(res, json, out_dir)
+    if not json:
+        out.print(_pose_table(T, deg, f"{r.name}: TCP in world"))
+
+
+@app.command()
+@guarded
+def ik(xyz: str = typer.Argument(..., help="TCP position x,y,z in world [m]."),
+       rpy: Optional[str] = typer.Option(None, help="TCP orientation roll,pitch,yaw (URDF)."),
+       abg: Optional[str] = typer.Option(None, help="Tool direction α,β and roll γ (method.md §5)."),
+       robot: str = ROBOT, deg: bool = DEG,
+       tool_xyz: Optional[str] = typer.Option(None, help="TCP position in tool0 [m], x,y,z."),
+       tool_rpy: Optional[str] = typer.Option(None, help="TCP roll,pitch,yaw in tool0."),
+       json: bool = JSON, out_dir: Optional[Path] = OUT):
+    """Inverse kinematics: every solution inside the joint limits (all branches and windings)."""
+    r = _robot(robot, tool_xyz, tool_rpy, deg)
+    p = parse_vec(xyz, 3, "xyz")
+    if rpy and abg:
+        raise InputError("--rpy and --abg: give one orientation, not both")
+    ang = parse_vec(rpy or abg or "0,0,0", 3, "--rpy" if rpy or not abg else "--abg")
+    ang = np.deg2rad(ang) if deg else ang
+    R = frames.abg_to_matrix(*ang) if abg else frames.rpy_to_matrix(ang)
+    T = frames.transform(R, p)
+    sols = r.ik(T)
+    f = np.rad2deg if deg else (lambda x: x)
+    res_err = frames.pose_error(T, r.fk(sols.q)) if len(sols) else np.zeros((0, 6))
+    res = {"robot": r.name, "T_world_tcp": T, "count": len(sols), "complete": sols.complete,
+           "solver": sols.solver, "q": f(sols.q), "branch": sols.branch,
+           "branch_name": sols.branch_names(), "angle_unit": "deg" if deg else "rad",
+           "status": "ok" if len(sols) else "unreachable"}
+    _emit(res, json, out_dir)
+    if not json:
+        u = "deg" if deg else "rad"
+        t = Table(title=f"{r.name}: {len(sols)} IK solutions ({sols.solver}"
+                        f"{'' if sols.complete else ', not guaranteed complete'})")
+        t.add_column("#", justify="right")
+        t.add_column("branch")
+        for j in r.joint_names:
+            t.add_column(f"{j} [{u}]", justify="right")
+        t.add_column("FK error [m]", justify="right")
+        for i in range(len(sols)):
+            t.add_row(str(i + 1), sols.branch_names()[i], *[f"{v:.4f}" for v in f(sols.q[i])],
+                      f"{np.abs(res_err[i, :3]).max():.1e}")
+        out.print(t)
+    if not len(sols):
+        raise InfeasibleError(f"pose at {p.tolist()} is out of reach within the joint limits")
+
+
+@app.command()
+@guarded
+def solve(problem: Path = typer.Argument(..., help="A problem file, problems/<name>.toml."),
+          json: bool = JSON, out_dir: Optional[Path] = OUT):
+    """Run any problem file (kind = kinematics | identification)."""
+    from . import problem as pb
+    doc = pb.load_problem(problem)
+    if doc["kind"] == "kinematics":
+        res = pb.solve_kinematics(doc)
+        _emit(res, json, out_dir)
+        if not json:
+            t = Table(title=f"{problem}: FK/IK round trip, {res['robot']}")
+            for c in ("target", "x [m]", "y [m]", "z [m]", "IK solutions", "branches",
+                      "max FK error [m]", "max FK error [rad]"):
+                t.add_column(c)
+            for o in res["targets"]:
+                br = sorted(set(o["branches"]), key=BRANCH_NAMES.index)
+                t.add_row(o["name"], *[f"{v:.4f}" for v in o["T_world_tcp"][:3, 3]], str(o["count"]),
+                          ", ".join(br), f"{o['max_position_error_m']:.1e}",
+                          f"{o['max_rotation_error_rad']:.1e}")
+            out.print(t)
+        bad = [o["name"] for o in res["targets"] if not o["count"]]
+        if bad:
+            raise InfeasibleError(f"{problem}: unreachable targets: {', '.join(bad)}")
+    else:
+        from .identification.cli import solve_identification
+        solve_identification(doc, json, out_dir)
+
+
+def main():  # pragma: no cover - entry point
+    app()
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

@@ -1,0 +1,134 @@
+"""Problem files (``problems/*.toml``): loading, validation, dispatch.
+
+Every problem file has ``kind = "..."``; paths inside it are relative to the
+file.  This module knows the schemas and turns a file into a result dict; the
+CLI prints it.  Kinds implemented: ``"kinematics"`` (FK/IK round trip on
+listed poses) and ``"identification"`` (see :mod:`stiffpose.identification`).
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError
+from .frames import abg_to_matrix, pose_error, rpy_to_matrix, transform
+from .robot import Robot, data_root, load_robot
+from .units import factor
+
+KINDS = ("kinematics", "identification")
+
+
+def read_toml(path) -> dict:
+    """Parse a TOML file; errors name the file and, for syntax errors, the line."""
+    p = Path(path)
+    try:
+        text = p.read_text()
+    except FileNotFoundError:
+        raise InputError(f"{p}: file not found") from None
+    except IsADirectoryError:
+        raise InputError(f"{p}: is a directory, expected a TOML file") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{p}: TOML syntax error: {exc}") from None
+
+
+def resolve(base: Path, rel: str) -> Path:
+    """A path from a problem file: absolute, relative to the file, or bundled."""
+    p = Path(rel)
+    if p.is_absolute():
+        return p
+    cand = (Path(base).parent / p)
+    if cand.exists():
+        return cand
+    bundled = data_root() / Path(*[part for part in p.parts if part != ".."])
+    return bundled if bundled.exists() else cand
+
+
+def numbers(d: dict, key: str, where: str, n: int | None = None, default=None) -> np.ndarray:
+    """A list of finite numbers from a TOML table, validated."""
+    if key not in d:
+        if default is not None:
+            return np.asarray(default, float)
+        raise InputError(f"{where}: missing field '{key}'")
+    v = d[key]
+    if not isinstance(v, list) or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
+        raise InputError(f"{where}.{key}: expected a list of numbers, got {v!r}")
+    if n is not None and len(v) != n:
+        raise InputError(f"{where}.{key}: expected {n} numbers, got {len(v)}")
+    a = np.asarray(v, float)
+    if not np.all(np.isfinite(a)):
+        raise InputError(f"{where}.{key}: expected finite numbers, got {v!r}")
+    return a
+
+
+def load_problem(path) -> dict:
+    """Read and validate the common part of a problem file.
+
+    Returns the parsed document with ``_path`` set.
+
+    >>> doc = load_problem(data_root() / "problems" / "ik_demo.toml")
+    >>> doc["kind"]
+    'kinematics'
+    """
+    doc = read_toml(path)
+    kind = doc.get("kind")
+    if kind not in KINDS:
+        raise InputError(f"{path}: kind: expected one of {', '.join(KINDS)}, got {kind!r}")
+    doc["_path"] = Path(path)
+    return doc
+
+
+def _robot_of(doc: dict, where: str) -> Robot:
+    name = doc.get("robot", "fanuc_m10ia")
+    if not isinstance(name, str):
+        raise InputError(f"{where}: robot: expected a name or path, got {name!r}")
+    if name.endswith((".toml", ".urdf")):
+        name = str(resolve(doc["_path"], name))
+    return load_robot(name)
+
+
+def solve_kinematics(doc: dict) -> dict:
+    """The FK/IK demonstration: for each listed pose, every IK solution.
+
+    A target is ``{ q = [...] }`` (joint vector, FK gives the pose) or
+    ``{ xyz = [...], rpy = [...] }`` or ``{ xyz = [...], abg = [...] }``;
+    ``angle_unit`` applies to q, rpy and abg.
+    """
+    where = str(doc["_path"])
+    robot = _robot_of(doc, where)
+    au = factor(doc.get("angle_unit", "rad"), f"{where}: angle_unit")
+    lu = factor(doc.get("length_unit", "m"), f"{where}: length_unit")
+    targets = doc.get("targets")
+    if not isinstance(targets, list) or not targets:
+        raise InputError(f"{where}: targets: expected a non-empty array of tables [[targets]]")
+    out = []
+    for i, t in enumerate(targets):
+        tw = f"{where}: targets[{i}]"
+        if not isinstance(t, dict):
+            raise InputError(f"{tw}: expected a table")
+        if "q" in t:
+            T = robot.fk(numbers(t, "q", tw, robot.n) * au)
+        elif "xyz" in t and ("rpy" in t or "abg" in t):
+            p = numbers(t, "xyz", tw, 3) * lu
+            R = rpy_to_matrix(numbers(t, "rpy", tw, 3) * au) if "rpy" in t else \
+                abg_to_matrix(*(numbers(t, "abg", tw, 3) * au))
+            T = transform(R, p)
+        else:
+            raise InputError(f"{tw}: expected q = [...] or xyz = [...] with rpy or abg")
+        sols = robot.ik(T)
+        res = pose_error(T, robot.fk(sols.q)) if len(sols) else np.zeros((0, 6))
+        out.append({
+            "name": str(t.get("name", f"target {i + 1}")),
+            "T_world_tcp": T,
+            "solutions": sols.q,
+            "branches": sols.branch_names(),
+            "max_position_error_m": float(np.abs(res[:, :3]).max(initial=0.0)),
+            "max_rotation_error_rad": float(np.abs(res[:, 3:]).max(initial=0.0)),
+            "count": len(sols),
+        })
+    return {"kind": "kinematics", "robot": robot.name, "status": "ok" if all(o["count"] for o in out)
+            else "unreachable", "targets": out}

@@ -1,0 +1,24 @@
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+os.environ.setdefault("MPLBACKEND", "Agg")
+
+
+@pytest.fixture(scope="session")
+def robot():
+    import stiffpose as sp
+    return sp.load_robot("fanuc_m10ia")
+
+
+@pytest.fixture(scope="session")
+def root():
+    return ROOT
+
+
+def random_q(robot, n, seed=0):
+    rng = np.random.default_rng(seed)
+    return rng.uniform(robot.lower, robot.upper, (n, robot.n))
