@@ -39,13 +39,13 @@ def guarded(fn):
         try:
             return fn(*a, **kw)
         except InputError as exc:
-            err.print(f"[bold red]error:[/] {exc}", markup=True, highlight=False)
+            err.print(f"[bold red]error:[/] {exc}", markup=True, highlight=False, soft_wrap=True)
             raise typer.Exit(2)
         except InfeasibleError as exc:
-            err.print(f"[bold yellow]infeasible:[/] {exc}", markup=True, highlight=False)
+            err.print(f"[bold yellow]infeasible:[/] {exc}", markup=True, highlight=False, soft_wrap=True)
             raise typer.Exit(1)
         except StiffposeError as exc:
-            err.print(f"[bold red]error:[/] {exc}", markup=True, highlight=False)
+            err.print(f"[bold red]error:[/] {exc}", markup=True, highlight=False, soft_wrap=True)
             raise typer.Exit(1)
     return wrapper
 
@@ -147,12 +147,12 @@ def ik(xyz: str = typer.Argument(..., help="TCP position x,y,z in world [m]."),
         t = Table(title=f"{r.name}: {len(sols)} IK solutions ({sols.solver}"
                         f"{'' if sols.complete else ', not guaranteed complete'})")
         t.add_column("#", justify="right")
-        t.add_column("branch")
-        for j in r.joint_names:
-            t.add_column(f"{j} [{u}]", justify="right")
-        t.add_column("FK error [m]", justify="right")
+        t.add_column("branch", no_wrap=True)
+        for j in range(r.n):
+            t.add_column(f"q{j + 1} [{u}]", justify="right", no_wrap=True)
+        t.add_column("FK err [m]", justify="right", no_wrap=True)
         for i in range(len(sols)):
-            t.add_row(str(i + 1), sols.branch_names()[i], *[f"{v:.4f}" for v in f(sols.q[i])],
+            t.add_row(str(i + 1), sols.branch_names()[i], *[f"{v:.3f}" for v in f(sols.q[i])],
                       f"{np.abs(res_err[i, :3]).max():.1e}")
         out.print(t)
     if not len(sols):
@@ -171,14 +171,15 @@ def solve(problem: Path = typer.Argument(..., help="A problem file, problems/<na
         _emit(res, json, out_dir)
         if not json:
             t = Table(title=f"{problem}: FK/IK round trip, {res['robot']}")
-            for c in ("target", "x [m]", "y [m]", "z [m]", "IK solutions", "branches",
-                      "max FK error [m]", "max FK error [rad]"):
+            for c in ("target", "x [m]", "y [m]", "z [m]", "IK sols", "arm branches",
+                      "FK err [m]", "FK err [rad]"):
                 t.add_column(c)
             for o in res["targets"]:
-                br = sorted(set(o["branches"]), key=BRANCH_NAMES.index)
-                t.add_row(o["name"], *[f"{v:.4f}" for v in o["T_world_tcp"][:3, 3]], str(o["count"]),
-                          ", ".join(br), f"{o['max_position_error_m']:.1e}",
-                          f"{o['max_rotation_error_rad']:.1e}")
+                arms = sorted({b.rsplit("/", 1)[0] for b in o["branches"]},
+                              key=lambda a: BRANCH_NAMES.index(a + "/noflip"))
+                t.add_row(o["name"], *[f"{v:.3f}" for v in o["T_world_tcp"][:3, 3]], str(o["count"]),
+                          " ".join(arms), f"{o['max_position_error_m']:.0e}",
+                          f"{o['max_rotation_error_rad']:.0e}")
             out.print(t)
         bad = [o["name"] for o in res["targets"] if not o["count"]]
         if bad:

@@ -95,7 +95,7 @@ def transform(R=None, p=None) -> np.ndarray:
 def xyz_rpy_to_transform(xyz, rpy) -> np.ndarray:
     """URDF ``<origin xyz rpy>`` to a 4×4 transform.
 
-    >>> xyz_rpy_to_transform([0, 0, 0.45], [0, 0, 0])[2, 3]
+    >>> float(xyz_rpy_to_transform([0, 0, 0.45], [0, 0, 0])[2, 3])
     0.45
     """
     return transform(rpy_to_matrix(rpy), xyz)
@@ -147,7 +147,7 @@ def pose_error(T_target, T) -> np.ndarray:
 
     ``dp = p_target − p``; ``dr`` = rotation vector of ``R_target · Rᵀ``.
 
-    >>> pose_error(xyz_rpy_to_transform([0, 0, 1e-3], [0, 0, 0]), np.eye(4))[2]
+    >>> float(pose_error(xyz_rpy_to_transform([0, 0, 1e-3], [0, 0, 0]), np.eye(4))[2])
     0.001
     """
     T_target = np.asarray(T_target, dtype=float)

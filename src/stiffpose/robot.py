@@ -114,8 +114,8 @@ class Robot:
         Examples
         --------
         >>> r = load_robot("fanuc_m10ia")
-        >>> np.round(r.fk(np.zeros(6))[:3, 3], 6).tolist()
-        [0.89, 0.0, 1.25]
+        >>> np.round(r.fk(np.zeros(6))[:3, 3], 6) + 0.0   # + 0.0 drops signed zeros
+        array([0.89, 0.  , 1.25])
         """
         return kin.chain_fk(self.chain, q)
 
@@ -125,8 +125,8 @@ class Robot:
         Examples
         --------
         >>> r = load_robot("fanuc_m10ia")
-        >>> np.round(r.jacobian(np.zeros(6))[:, 0], 6).tolist()   # J1 column at q = 0
-        [-0.0, 0.89, 0.0, 0.0, 0.0, 1.0]
+        >>> np.round(r.jacobian(np.zeros(6))[:, 0], 6) + 0.0   # J1 column at q = 0
+        array([0.  , 0.89, 0.  , 0.  , 0.  , 1.  ])
         """
         return kin.chain_jacobian(self.chain, q)
 
@@ -183,8 +183,8 @@ class Robot:
         --------
         >>> from stiffpose.frames import transform
         >>> r = load_robot("fanuc_m10ia").with_tool(transform(p=[0, 0, 0.22]))
-        >>> np.round(r.fk(np.zeros(6))[:3, 3], 6).tolist()
-        [1.11, 0.0, 1.25]
+        >>> np.round(r.fk(np.zeros(6))[:3, 3], 6) + 0.0
+        array([1.11, 0.  , 1.25])
         """
         T = check_transform(T_flange_tcp, "T_flange_tcp")
         return self._rebuild(T_flange_tcp=T)
