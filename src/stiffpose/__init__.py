@@ -10,12 +10,14 @@ from .errors import InfeasibleError, InputError, SolverError, StiffposeError
 from .frames import abg_to_matrix, matrix_to_abg, tool_direction
 from .kinematics import BRANCH_NAMES, IKSolutions
 from .robot import Robot, load_robot
+from .stiffness import Equilibrium, complementary_stiffness, compliance, deflection, equilibrium
 from .singularity import SingularityLimits, SingularityMargins, singularity_margins
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "BRANCH_NAMES", "IKSolutions", "InfeasibleError", "InputError", "Robot", "SingularityLimits",
+    "BRANCH_NAMES", "Equilibrium", "IKSolutions", "complementary_stiffness", "compliance", "deflection",
+    "equilibrium", "InfeasibleError", "InputError", "Robot", "SingularityLimits",
     "SingularityMargins", "SolverError", "StiffposeError", "abg_to_matrix", "load_robot",
     "matrix_to_abg", "singularity_margins", "tool_direction",
 ]
