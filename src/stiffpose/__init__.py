@@ -11,6 +11,9 @@ from .frames import abg_to_matrix, matrix_to_abg, tool_direction
 from .kinematics import BRANCH_NAMES, IKSolutions
 from .robot import Robot, load_robot
 from .stiffness import Equilibrium, complementary_stiffness, compliance, deflection, equilibrium
+from . import identification
+from .identification import (Measurements, design_experiment, identify, read_measurements,
+                             simulate_measurements, thesis_grid, thesis_postures, write_measurements)
 from .singularity import SingularityLimits, SingularityMargins, singularity_margins
 
 __version__ = "0.1.0"
@@ -19,5 +22,7 @@ __all__ = [
     "BRANCH_NAMES", "Equilibrium", "IKSolutions", "complementary_stiffness", "compliance", "deflection",
     "equilibrium", "InfeasibleError", "InputError", "Robot", "SingularityLimits",
     "SingularityMargins", "SolverError", "StiffposeError", "abg_to_matrix", "load_robot",
-    "matrix_to_abg", "singularity_margins", "tool_direction",
+    "matrix_to_abg", "singularity_margins", "tool_direction", "identification", "Measurements",
+    "design_experiment", "identify", "read_measurements", "simulate_measurements", "thesis_grid",
+    "thesis_postures", "write_measurements",
 ]

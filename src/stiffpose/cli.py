@@ -189,6 +189,46 @@ def solve(problem: Path = typer.Argument(..., help="A problem file, problems/<na
         solve_identification(doc, json, out_dir)
 
 
+@app.command()
+@guarded
+def simulate(robot: str = ROBOT, grid: str = typer.Option("thesis", help="Test grid: thesis (125 points)."),
+             noise: str = typer.Option("thesis", help="thesis | tracker | none"),
+             wrench: str = typer.Option("0,0,-60,0,0,0", help="Load on the tool Fx,Fy,Fz,Mx,My,Mz [N, N·m]."),
+             seed: int = typer.Option(0, help="Random seed."),
+             output: Path = typer.Option(..., "-o", "--output", help="Measurement CSV to write."),
+             json: bool = JSON):
+    """Synthetic measurements of the dissertation's rig (VJM model plus its noise)."""
+    from .identification import simulate_measurements, thesis_postures, write_measurements
+    from .robot import load_robot
+    r = load_robot(robot)
+    if grid != "thesis":
+        raise InputError(f"--grid: expected 'thesis', got {grid!r}")
+    m = simulate_measurements(r, thesis_postures(r), parse_vec(wrench, 6, "--wrench"), noise=noise, rng=seed)
+    write_measurements(m, output)
+    res = {"robot": r.name, "rows": m.m, "file": output}
+    if json:
+        _emit(res, True, None)
+    else:
+        out.print(f"wrote {m.m} measurements to {output}")
+
+
+@app.command()
+@guarded
+def identify(data: Path = typer.Argument(..., help="Measurement CSV."), robot: str = ROBOT,
+             method: str = typer.Option("all", help="mp | wls | bounded | ridge | all"),
+             json: bool = JSON, out_dir: Optional[Path] = OUT):
+    """Identify joint stiffness from measurements; compare the estimators."""
+    from .identification import read_measurements
+    from .identification.cli import results_table, run_methods
+    from .robot import load_robot
+    r = load_robot(robot)
+    meas = read_measurements(data, r.n)
+    results = run_methods(meas, r, method)
+    _emit({"robot": r.name, "data": data, "results": [x.to_dict() for x in results]}, json, out_dir)
+    if not json:
+        out.print(results_table(results, r, f"{data}: {meas.m} measurements"))
+
+
 def main():  # pragma: no cover - entry point
     app()
 

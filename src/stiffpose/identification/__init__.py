@@ -1,0 +1,11 @@
+"""Joint-stiffness identification with the Virtual Joint Method (method.md §7)."""
+
+from .design import DesignResult, design_experiment
+from .estimators import IdentificationResult, identify
+from .io import Measurements, read_measurements, write_measurements
+from .model import observation_matrix
+from .simulate import simulate_measurements, thesis_grid, thesis_postures
+
+__all__ = ["DesignResult", "IdentificationResult", "Measurements", "design_experiment", "identify",
+           "observation_matrix", "read_measurements", "simulate_measurements", "thesis_grid",
+           "thesis_postures", "write_measurements"]

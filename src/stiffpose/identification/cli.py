@@ -1,0 +1,60 @@
+"""CLI glue for identification: tables and problem files."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from rich.table import Table
+
+from ..errors import InputError
+from ..problem import numbers
+from .estimators import METHODS, identify
+from .simulate import simulate_measurements, thesis_postures
+
+
+def results_table(results, robot, title) -> Table:
+    t = Table(title=title)
+    t.add_column("method")
+    for j in robot.joint_names:
+        t.add_column(f"{j} k [MN·m/rad] (95 % CI)", justify="right")
+    t.add_column("cond", justify="right")
+    t.add_column("resid", justify="right")
+    for r in results:
+        cells = []
+        for j in range(robot.n):
+            k, (lo, hi) = r.stiffness[j] / 1e6, r.ci[j] / 1e6
+            mark = "" if r.identifiable[j] else " ✗"
+            cells.append(f"{k:.4g} [{lo:.3g}, {hi:.3g}]{mark}")
+        t.add_row(r.method, *cells, f"{r.condition_number:.2e}", f"{r.residual_rms:.3g}")
+    t.caption = "✗ = not identifiable from these data (95 % half-interval over 50 % of the prior)"
+    return t
+
+
+def run_methods(meas, robot, method: str):
+    methods = METHODS if method == "all" else (method,)
+    if method != "all" and method not in METHODS:
+        raise InputError(f"--method: expected one of {', '.join(METHODS)} or all, got {method!r}")
+    return [identify(meas, robot, m) for m in methods]
+
+
+def solve_identification(doc: dict, as_json: bool, outdir):
+    """``kind = "identification"``: simulate the described rig, identify with each method."""
+    from .. import cli
+    from ..problem import _robot_of
+    where = str(doc["_path"])
+    robot = _robot_of(doc, where)
+    grid = doc.get("grid", "thesis")
+    if grid != "thesis":
+        raise InputError(f"{where}: grid: expected 'thesis', got {grid!r}")
+    q = thesis_postures(robot)
+    w = numbers(doc, "wrench", where, 6)
+    k_true = numbers(doc, "k_true", where, robot.n) if "k_true" in doc else None
+    seed = doc.get("seed", 0)
+    meas = simulate_measurements(robot, q, w, k_true=k_true, noise=doc.get("noise", "thesis"), rng=seed)
+    results = run_methods(meas, robot, doc.get("method", "all"))
+    res = {"kind": "identification", "robot": robot.name, "k_true": k_true,
+           "results": [r.to_dict() for r in results]}
+    cli._emit(res, as_json, outdir)
+    if not as_json:
+        cli.out.print(results_table(results, robot, f"{where}: identification"))

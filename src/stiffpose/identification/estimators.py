@@ -1,0 +1,279 @@
+"""Estimators of the joint compliances x = 1/k from ``B x ≈ c`` (method.md §7).
+
+* ``"mp"``      Moore–Penrose on the raw, unweighted B and c (the dissertation, eq. 7-17);
+* ``"wls"``     rows weighted by 1/σ, columns scaled by the prior compliance;
+* ``"bounded"`` weighted least squares with bounds on the compliances, a convex
+  QP solved by cvxpy with Clarabel (OSQP as the fallback);
+* ``"ridge"``   Tikhonov / MAP toward the prior, bounds kept, λ chosen by
+  generalised cross-validation.
+
+All but ``mp`` work in scaled variables ``z = x / x_prior`` with
+``B̃ = W B diag(x_prior)``, ``c̃ = W c``.  Confidence intervals are 95 %, from
+the weighted covariance (delta method mapped through k = 1/x); for
+``bounded`` they are clipped to the bounds, for ``ridge`` they are the
+posterior ones ``(B̃ᵀB̃ + λI)⁻¹``.  When the measurements carry no σ, unit
+weights ``DEFAULT_SIGMA`` are used and the covariance is scaled by the
+residual variance.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..checks import check_positive
+from ..errors import InputError, SolverError
+from .io import Measurements
+from .model import observation_matrix
+
+METHODS = ("mp", "wls", "bounded", "ridge")
+#: σ assumed when measurements carry none: 0.1 mm and 1 mrad
+DEFAULT_SIGMA = (1e-4, 1e-3)
+Z95 = 1.959963984540054
+#: a joint is identifiable when its 95 % half-interval is below this fraction of the prior
+IDENTIFIABLE_REL = 0.5
+
+
+@dataclass(frozen=True, eq=False)
+class IdentificationResult:
+    """Identified joint stiffness.
+
+    stiffness : (n,) [N·m/rad] (may be negative or inf for ``mp``);
+    ci : (n, 2) 95 % interval [N·m/rad]; identifiable : (n,) bool;
+    condition_number : of the scaled B̃; residual_rms : RMS of the weighted
+    residuals (≈ 1 when the model and σ are right); residual_rms_m : RMS of
+    the translational residuals [m]; method, solver, status ("optimal",
+    "ill-posed" when a joint is unidentifiable, "fallback" when the second
+    solver answered); lam : the ridge λ (None otherwise); notes : messages.
+    """
+
+    stiffness: np.ndarray
+    ci: np.ndarray
+    identifiable: np.ndarray
+    condition_number: float
+    residual_rms: float
+    residual_rms_m: float
+    method: str
+    solver: str
+    status: str
+    lam: float | None = None
+    notes: tuple = field(default=())
+
+    def to_dict(self) -> dict:
+        return {"method": self.method, "solver": self.solver, "status": self.status,
+                "stiffness": self.stiffness, "ci": self.ci, "identifiable": self.identifiable,
+                "condition_number": self.condition_number, "residual_rms": self.residual_rms,
+                "residual_rms_m": self.residual_rms_m, "lambda": self.lam, "notes": list(self.notes)}
+
+
+def _weights(meas: Measurements) -> tuple[np.ndarray, bool]:
+    if meas.sigma is not None:
+        return 1.0 / meas.sigma.reshape(-1), True
+    s = np.array([DEFAULT_SIGMA[0]] * 3 + [DEFAULT_SIGMA[1]] * 3)[: meas.rows]
+    return np.tile(1.0 / s, meas.m), False
+
+
+def _svd_cov(B: np.ndarray, lam: float = 0.0, rcond: float = 1e-12):
+    """Diagonal of (BᵀB + λI)⁻¹ (inf along directions B cannot see) and cond(B)."""
+    U, s, Vt = np.linalg.svd(B, full_matrices=False)
+    d = s * s + lam
+    tiny = d <= (rcond * s.max(initial=0.0)) ** 2 if lam == 0.0 else np.zeros_like(d, dtype=bool)
+    inv = np.where(tiny, np.inf, 1.0 / np.where(tiny, 1.0, d))
+    V2 = Vt.T ** 2
+    with np.errstate(invalid="ignore"):
+        var = np.where(V2 > 1e-24, V2 * inv, 0.0).sum(axis=1)
+    smin = s.min(initial=0.0)
+    cond = float(s.max() / smin) if smin > 0 else float("inf")
+    return var, cond
+
+
+def _gcv_lambda(Bt: np.ndarray, y: np.ndarray, grid=None) -> float:
+    """λ minimising the generalised cross-validation score of the ridge toward the prior."""
+    grid = np.logspace(-10, 10, 201) if grid is None else grid
+    U, s, _ = np.linalg.svd(Bt, full_matrices=False)
+    N = Bt.shape[0]
+    uy = U.T @ y
+    base = float(y @ y - uy @ uy)
+    s2 = s[None, :] ** 2
+    f = grid[:, None] / (s2 + grid[:, None])
+    rss = np.maximum(base + ((f * uy[None, :]) ** 2).sum(axis=1), 0.0)
+    dof = N - (s2 / (s2 + grid[:, None])).sum(axis=1)
+    score = N * rss / np.maximum(dof, 1e-12) ** 2
+    return float(grid[int(np.argmin(score))])
+
+
+class _QP:
+    """A cvxpy problem built once per shape, re-solved with new Parameter values."""
+
+    _cache: dict = {}
+
+    @classmethod
+    def get(cls, N: int, n: int):
+        key = (N, n)
+        if key not in cls._cache:
+            import cvxpy as cp
+            z = cp.Variable(n)
+            Bp = cp.Parameter((N, n))
+            cp_ = cp.Parameter(N)
+            lam = cp.Parameter(nonneg=True)
+            lo = cp.Parameter(n)
+            hi = cp.Parameter(n)
+            obj = cp.sum_squares(Bp @ z - cp_) + lam * cp.sum_squares(z - 1.0)
+            prob = cp.Problem(cp.Minimize(obj), [z >= lo, z <= hi])
+            cls._cache[key] = (prob, z, Bp, cp_, lam, lo, hi)
+        return cls._cache[key]
+
+
+def _solve_qp(Bt, ct, lam, lo, hi):
+    """Bounded (ridge) least squares; Clarabel first, OSQP second. Returns (z, solver, notes)."""
+    import cvxpy as cp
+    prob, z, Bp, cpar, lp, lop, hip = _QP.get(*Bt.shape)
+    # normalise the objective so solver tolerances are meaningful
+    scale = max(float(np.abs(Bt).max(initial=0.0)), 1e-300)
+    Bp.value, cpar.value = Bt / scale, ct / scale
+    lp.value = lam / scale ** 2
+    lop.value, hip.value = lo, hi
+    notes = []
+    for solver, opts in ((cp.CLARABEL, {}), (cp.OSQP, {"eps_abs": 1e-10, "eps_rel": 1e-10,
+                                                       "max_iter": 200000, "polishing": True})):
+        try:
+            prob.solve(solver=solver, **opts)
+        except (cp.error.SolverError, ValueError) as exc:
+            notes.append(f"{solver} failed: {exc}")
+            continue
+        if prob.status in ("optimal", "optimal_inaccurate") and z.value is not None:
+            if prob.status == "optimal_inaccurate":
+                notes.append(f"{solver}: optimal_inaccurate")
+            return np.clip(z.value, lo, hi), solver.lower(), notes
+        notes.append(f"{solver} returned status {prob.status}")
+    raise SolverError("identify: both Clarabel and OSQP failed: " + "; ".join(notes))
+
+
+def _s2(Bt, ct) -> float:
+    """Residual variance of the weighted least-squares fit (for unknown σ)."""
+    z = np.linalg.lstsq(Bt, ct, rcond=None)[0]
+    r = Bt @ z - ct
+    return float(r @ r) / max(Bt.shape[0] - Bt.shape[1], 1)
+
+
+def _k_interval(x, var, z95=Z95):
+    """95 % interval on k = 1/x from an interval on x."""
+    se = np.sqrt(var)
+    xl, xh = x - z95 * se, x + z95 * se
+    with np.errstate(divide="ignore", invalid="ignore"):
+        k_lo = np.where(xh > 0, 1.0 / xh, np.nan)
+        k_hi = np.where(xl > 0, 1.0 / xl, np.inf)
+    return np.stack([k_lo, k_hi], axis=-1)
+
+
+def identify(meas: Measurements, robot, method: str = "bounded", prior=None,
+             bounds=(1e-3, 1e3), lam: float | None = None) -> IdentificationResult:
+    """Identify joint stiffness from measurements.
+
+    Parameters
+    ----------
+    meas : Measurements
+    robot : Robot
+        Kinematics (and, by default, the prior stiffness).
+    method : "mp" | "wls" | "bounded" | "ridge"
+    prior : (n,) [N·m/rad], default ``robot.stiffness``
+        Column scaling for wls / bounded, and the ridge's target.
+    bounds : (lo, hi)
+        Compliance bounds relative to the prior: ``lo ≤ x / x_prior ≤ hi``
+        (so stiffness within [prior / hi, prior / lo]).
+    lam : float, optional
+        Fix the ridge λ instead of choosing it by GCV (for studies only).
+
+    Examples
+    --------
+    >>> import stiffpose as sp
+    >>> r = sp.load_robot("fanuc_m10ia")
+    >>> q = sp.identification.thesis_postures(r)
+    >>> w = np.tile([[100.0, -80.0, -300.0, 5.0, -4.0, 3.0]], (125, 1))
+    >>> m = sp.simulate_measurements(r, q, w, noise="none")
+    >>> res = sp.identify(m, r, "wls")
+    >>> bool(np.allclose(res.stiffness, r.stiffness, rtol=1e-6))
+    True
+    """
+    if method not in METHODS:
+        raise InputError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
+    if meas.q.shape[1] != robot.n:
+        raise InputError(f"measurements: q has {meas.q.shape[1]} joints, robot {robot.name!r} has {robot.n}")
+    kp = robot.require_stiffness() if prior is None else check_positive(prior, "prior", (robot.n,))
+    xp = 1.0 / kp
+    lo_r, hi_r = float(bounds[0]), float(bounds[1])
+    if not 0 < lo_r < 1 < hi_r:
+        raise InputError(f"bounds: expected 0 < lo < 1 < hi, got {bounds!r}")
+    A = observation_matrix(robot, meas.q, meas.wrench, rows=meas.rows)
+    B = A.reshape(-1, robot.n)
+    c = meas.deflection.reshape(-1)
+    N, n = B.shape
+    w, known = _weights(meas)
+    Bt = (B * w[:, None]) * xp[None, :]
+    ct = c * w
+    trans = np.tile(np.arange(meas.rows) < 3, meas.m)
+    notes: list[str] = []
+    solver, status_extra, lam_used = "", None, None
+
+    if method == "mp":
+        x = np.linalg.pinv(B) @ c
+        r = B @ x - c
+        var, _ = _svd_cov(B)
+        s2 = float(r @ r) / max(N - n, 1)
+        var = var * s2
+        _, cond = _svd_cov(Bt)
+        solver = "numpy-pinv"
+        zvar = var / xp ** 2
+    else:
+        zvar0, cond = _svd_cov(Bt)
+        if method == "wls":
+            z = np.linalg.lstsq(Bt, ct, rcond=None)[0]
+            solver = "numpy-lstsq"
+            zvar = zvar0
+        elif method == "bounded":
+            z, solver, nts = _solve_qp(Bt, ct, 0.0, np.full(n, lo_r), np.full(n, hi_r))
+            notes += nts
+            zvar = zvar0
+        else:  # ridge: joints the data cannot identify keep the prior (infinite penalty)
+            ident0 = Z95 * np.sqrt(zvar0 * (1.0 if known else _s2(Bt, ct))) < IDENTIFIABLE_REL
+            lo_v = np.where(ident0, lo_r, 1.0)
+            hi_v = np.where(ident0, hi_r, 1.0)
+            free = np.flatnonzero(ident0)
+            y = ct - Bt @ np.ones(n)
+            lam_used = (_gcv_lambda(Bt[:, free], y) if free.size else np.inf) if lam is None else float(lam)
+            z, solver, nts = _solve_qp(Bt, ct, min(lam_used, 1e12), lo_v, hi_v)
+            notes += nts
+            zvar = np.full(n, np.inf)
+            if free.size:
+                zvar[free], _ = _svd_cov(Bt[:, free], lam=min(lam_used, 1e12))
+        r = Bt @ z - ct
+        if not known:
+            s2 = float(r @ r) / max(N - n, 1)
+            zvar = zvar * s2
+            zvar0 = zvar0 * s2
+        x = z * xp
+        var = zvar * xp ** 2
+        r = (B @ x - c) * w
+    if "fallback" in " ".join(notes) or any("failed" in t or "returned" in t for t in notes):
+        status_extra = "fallback"
+    # identifiability from the unregularised information of the scaled problem
+    info_var, _ = _svd_cov(Bt)
+    if not known:
+        rr = (B @ x - c) * w
+        info_var = info_var * float(rr @ rr) / max(N - n, 1)
+    identifiable = Z95 * np.sqrt(info_var) < IDENTIFIABLE_REL
+    with np.errstate(divide="ignore"):
+        k = 1.0 / x
+    ci = _k_interval(x, var)
+    if method == "bounded" or method == "ridge":
+        ci = np.clip(np.nan_to_num(ci, nan=0.0), (kp / hi_r)[:, None], (kp / lo_r)[:, None])
+    rw = (B @ x - c) * w
+    res_rms = float(np.sqrt(np.mean(rw ** 2)))
+    res_m = float(np.sqrt(np.mean((B @ x - c)[trans] ** 2)))
+    if not identifiable.all():
+        notes.append("unidentifiable joints: " + ", ".join(
+            robot.joint_names[j] for j in np.flatnonzero(~identifiable)))
+    status = status_extra or ("optimal" if identifiable.all() else "ill-posed")
+    return IdentificationResult(k, ci, identifiable, cond, res_rms, res_m, method, solver, status,
+                                lam_used, tuple(notes))

@@ -1,0 +1,160 @@
+"""Measurements and their CSV files.
+
+Columns: ``q1..qn, fx, fy, fz, mx, my, mz, dx, dy, dz[, rx, ry, rz]`` and
+optional per-component σ columns ``sigma_dx … sigma_rz``. A header may carry a
+unit suffix, ``q1[deg]``, ``dx[mm]``, ``fx[kN]``; values are SI inside.
+"""
+
+from __future__ import annotations
+
+import csv
+import io as _io
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..checks import check_array
+from ..errors import InputError
+from ..report import write_atomic
+from ..units import factor
+
+TRANS = ("dx", "dy", "dz")
+ROT = ("rx", "ry", "rz")
+WRENCH = ("fx", "fy", "fz", "mx", "my", "mz")
+
+
+@dataclass(frozen=True, eq=False)
+class Measurements:
+    """Deflection measurements.
+
+    q : (m, n) [rad]; wrench : (m, 6) [N, N·m] applied to the tool at the TCP,
+    world axes; deflection : (m, 6) [m, rad] or (m, 3) translations only;
+    sigma : (m, 6 or 3) standard deviation of each deflection component, or None.
+    """
+
+    q: np.ndarray
+    wrench: np.ndarray
+    deflection: np.ndarray
+    sigma: np.ndarray | None = None
+
+    def __post_init__(self):
+        q = check_array(self.q, "q", min_ndim=2)
+        m = q.shape[0]
+        if m == 0:
+            raise InputError("measurements: no rows")
+        w = check_array(self.wrench, "wrench", (6,))
+        d = check_array(self.deflection, "deflection")
+        if w.shape != (m, 6):
+            raise InputError(f"wrench: expected shape ({m}, 6), got {w.shape}")
+        if d.ndim != 2 or d.shape[0] != m or d.shape[1] not in (3, 6):
+            raise InputError(f"deflection: expected shape ({m}, 6) or ({m}, 3), got {d.shape}")
+        object.__setattr__(self, "q", q)
+        object.__setattr__(self, "wrench", w)
+        object.__setattr__(self, "deflection", d)
+        if self.sigma is not None:
+            s = check_array(self.sigma, "sigma")
+            s = np.broadcast_to(s, d.shape).copy() if s.size in (1, d.shape[1]) or s.shape == d.shape \
+                else None
+            if s is None or np.any(s <= 0):
+                raise InputError(f"sigma: expected positive values of shape {d.shape} (or one per component)")
+            object.__setattr__(self, "sigma", s)
+
+    @property
+    def m(self) -> int:
+        return self.q.shape[0]
+
+    @property
+    def rows(self) -> int:
+        """Measured components per test: 6 (translation + rotation) or 3."""
+        return self.deflection.shape[1]
+
+
+_HEAD = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_]*)\s*(?:\[\s*([^\]]+)\s*\])?\s*$")
+
+
+def read_measurements(path, n: int = 6) -> Measurements:
+    """Read a measurement CSV; errors name the file, column and row.
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> p = os.path.join(tempfile.mkdtemp(), "m.csv")
+    >>> _ = open(p, "w").write("q1,q2,q3,q4,q5,q6,fx,fy,fz,mx,my,mz,dx[mm],dy[mm],dz[mm]\\n"
+    ...                        "0,0,0,0,0,0,0,0,-60,0,0,0,0.1,0,-1.2\\n")
+    >>> read_measurements(p).deflection.tolist()
+    [[0.0001, 0.0, -0.0012]]
+    """
+    p = Path(path)
+    try:
+        text = p.read_text()
+    except FileNotFoundError:
+        raise InputError(f"{p}: file not found") from None
+    rows = list(csv.reader(_io.StringIO(text)))
+    rows = [r for r in rows if r and not (len(r) == 1 and not r[0].strip()) and not r[0].lstrip().startswith("#")]
+    if not rows:
+        raise InputError(f"{p}: empty file, expected a header row")
+    cols, scale = [], []
+    for h in rows[0]:
+        mt = _HEAD.match(h)
+        if not mt:
+            raise InputError(f"{p}: header {h!r} is not a column name (like 'dx' or 'dx[mm]')")
+        name = mt.group(1).lower()
+        cols.append(name)
+        unit = mt.group(2)
+        scale.append(1.0 if unit is None else factor(unit, f"{p}: column {h!r}"))
+    need = [f"q{i + 1}" for i in range(n)] + list(WRENCH) + list(TRANS)
+    missing = [c for c in need if c not in cols]
+    if missing:
+        raise InputError(f"{p}: missing column(s) {', '.join(missing)}; expected "
+                         f"q1..q{n}, fx, fy, fz, mx, my, mz, dx, dy, dz[, rx, ry, rz]")
+    has_rot = all(c in cols for c in ROT)
+    if any(c in cols for c in ROT) and not has_rot:
+        raise InputError(f"{p}: give all of rx, ry, rz or none")
+    data = []
+    for i, r in enumerate(rows[1:], start=2):
+        if len(r) != len(cols):
+            raise InputError(f"{p}: row {i}: expected {len(cols)} values, got {len(r)}")
+        vals = []
+        for c, v in zip(cols, r):
+            try:
+                x = float(v)
+            except ValueError:
+                raise InputError(f"{p}: row {i}, column {c}: expected a number, got {v!r}") from None
+            if not np.isfinite(x):
+                raise InputError(f"{p}: row {i}, column {c}: expected a finite number, got {v!r}")
+            vals.append(x)
+        data.append(vals)
+    if not data:
+        raise InputError(f"{p}: no data rows")
+    A = np.asarray(data) * np.asarray(scale)
+    col = {c: A[:, j] for j, c in enumerate(cols)}
+    dnames = list(TRANS) + (list(ROT) if has_rot else [])
+    sig = None
+    if all(f"sigma_{c}" in col for c in dnames):
+        sig = np.column_stack([col[f"sigma_{c}"] for c in dnames])
+        if np.any(sig <= 0):
+            bad = int(np.argwhere(sig <= 0)[0][0]) + 2
+            raise InputError(f"{p}: row {bad}: sigma columns must be positive")
+    return Measurements(np.column_stack([col[f"q{i + 1}"] for i in range(n)]),
+                        np.column_stack([col[c] for c in WRENCH]),
+                        np.column_stack([col[c] for c in dnames]), sig)
+
+
+def write_measurements(meas: Measurements, path) -> Path:
+    """Write a measurement CSV in SI units (atomically)."""
+    n = meas.q.shape[1]
+    dn = list(TRANS) + (list(ROT) if meas.rows == 6 else [])
+    head = [f"q{i + 1}" for i in range(n)] + list(WRENCH) + dn
+    cols = [meas.q, meas.wrench, meas.deflection]
+    if meas.sigma is not None:
+        head += [f"sigma_{c}" for c in dn]
+        cols.append(meas.sigma)
+    A = np.column_stack(cols)
+    buf = _io.StringIO()
+    wr = csv.writer(buf, lineterminator="\n")
+    wr.writerow(head)
+    for row in A:
+        wr.writerow([repr(float(v)) for v in row])
+    return write_atomic(Path(path), buf.getvalue())

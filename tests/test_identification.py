@@ -1,0 +1,120 @@
+"""Identification against exact synthetic data and the dissertation's rig."""
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+import stiffpose as sp
+from stiffpose.cli import app
+from stiffpose import problem as pb
+from conftest import ROOT
+
+K_TRUE = np.array([13.212, 6.490, 6.436, 0.018, 0.039, 0.0300]) * 1e6
+
+
+@pytest.fixture(scope="module")
+def rig(robot):
+    q = sp.thesis_postures(robot)
+    g = np.random.default_rng(0)
+    w = np.hstack([g.normal(0, 300, (len(q), 3)), g.normal(0, 20, (len(q), 3))])
+    return q, w
+
+
+@pytest.mark.parametrize("method", ["mp", "wls", "bounded", "ridge"])
+def test_exact_data_recovered(robot, rig, method):
+    q, w = rig
+    m = sp.simulate_measurements(robot, q, w, k_true=K_TRUE, noise="none")
+    res = sp.identify(m, robot, method)
+    np.testing.assert_allclose(res.stiffness, K_TRUE, rtol=1e-4)
+    assert res.identifiable.all()
+
+
+def test_observation_model_matches_deflection(robot, rig):
+    q, w = rig
+    A = sp.identification.observation_matrix(robot, q, w)
+    np.testing.assert_allclose(A @ (1 / K_TRUE), sp.deflection(robot, q, w, k=K_TRUE), rtol=1e-12, atol=1e-20)
+
+
+def test_noisy_well_posed_quality(robot, rig):
+    q, _ = rig
+    g = np.random.default_rng(5)
+    errs, cover = [], []
+    for _ in range(30):
+        w = np.hstack([g.normal(0, 300, (len(q), 3)), g.normal(0, 20, (len(q), 3))])
+        m = sp.simulate_measurements(robot, q, w, k_true=K_TRUE, noise="tracker", rng=g)
+        r = sp.identify(m, robot, "wls")
+        errs.append(np.abs(np.log(r.stiffness / K_TRUE)))
+        cover.append((r.ci[:, 0] <= K_TRUE) & (K_TRUE <= r.ci[:, 1]))
+    med = np.median(errs, axis=0)
+    assert np.all(med[3:] <= 0.02) and np.all(med[:3] <= 0.12)
+    assert 0.8 <= np.mean(cover) <= 1.0
+
+
+def test_thesis_rig(robot):
+    doc = pb.load_problem(ROOT / "problems/identification_thesis.toml")
+    q = sp.thesis_postures(robot)
+    m = sp.simulate_measurements(robot, q, doc["wrench"], k_true=K_TRUE, noise="thesis", rng=1)
+    res = {k: sp.identify(m, robot, k) for k in ("mp", "bounded", "ridge")}
+    assert np.any(~np.isfinite(res["mp"].stiffness) | (res["mp"].stiffness <= 0))
+    for k in ("bounded", "ridge"):
+        assert np.all(np.isfinite(res[k].stiffness) & (res[k].stiffness > 0))
+    # joint 6 has a zero column under purely axial loads
+    A = sp.identification.observation_matrix(robot, q, m.wrench * 0 + doc["wrench"])
+    assert np.abs(A[..., 5]).max() < 1e-12
+    assert not res["bounded"].identifiable[5]
+    # ridge never worse than its prior
+    e_r = np.abs(np.log(res["ridge"].stiffness / K_TRUE))
+    e_p = np.abs(np.log(robot.stiffness / K_TRUE))
+    assert np.all(e_r <= e_p + 1e-9)
+
+
+def test_csv_round_trip_and_units(tmp_path, robot, rig):
+    q, w = rig
+    m = sp.simulate_measurements(robot, q[:5], w[:5], noise="tracker", rng=0)
+    p = sp.write_measurements(m, tmp_path / "m.csv")
+    m2 = sp.read_measurements(p)
+    np.testing.assert_allclose(m2.deflection, m.deflection)
+    np.testing.assert_allclose(m2.sigma, m.sigma)
+    text = "q1[deg],q2,q3,q4,q5,q6,fx[kN],fy,fz,mx,my,mz,dx[mm],dy,dz\n90,0,0,0,0,0,1,0,0,0,0,0,2,0,0\n"
+    (tmp_path / "u.csv").write_text(text)
+    m3 = sp.read_measurements(tmp_path / "u.csv")
+    assert m3.q[0, 0] == pytest.approx(np.pi / 2) and m3.wrench[0, 0] == 1000 and m3.deflection[0, 0] == 0.002
+
+
+@pytest.mark.parametrize("body, msg", [
+    ("q1,q2,q3,q4,q5,q6,fx,fy,fz,mx,my,dx,dy,dz\n", "missing column(s) mz"),
+    ("q1,q2,q3,q4,q5,q6,fx,fy,fz,mx,my,mz,dx,dy,dz\n0,0,0,0,0,0,0,0,x,0,0,0,0,0,0\n", "row 2, column fz: expected a number"),
+    ("q1,q2,q3,q4,q5,q6,fx,fy,fz,mx,my,mz,dx,dy,dz\n0,0,0,0,0,0,0,0,nan,0,0,0,0,0,0\n", "row 2, column fz: expected a finite"),
+    ("q1,q2,q3,q4,q5,q6,fx,fy,fz,mx,my,mz,dx,dy,dz\n", "no data rows"),
+])
+def test_bad_csv(tmp_path, body, msg):
+    p = tmp_path / "bad.csv"
+    p.write_text(body)
+    with pytest.raises(ValueError, match=msg.replace("(", r"\(").replace(")", r"\)")):
+        sp.read_measurements(p)
+    res = CliRunner().invoke(app, ["identify", str(p)])
+    assert res.exit_code == 2 and "bad.csv" in res.stderr and "Traceback" not in res.stderr
+
+
+def test_cli_simulate_identify(tmp_path):
+    r = CliRunner()
+    out = tmp_path / "m.csv"
+    res = r.invoke(app, ["simulate", "-o", str(out), "--noise", "tracker", "--wrench", "100,-80,-300,5,-4,3"])
+    assert res.exit_code == 0 and out.is_file()
+    res = r.invoke(app, ["identify", str(out), "--method", "all", "--json"])
+    assert res.exit_code == 0
+    import json
+    d = json.loads(res.stdout)
+    assert [x["method"] for x in d["results"]] == ["mp", "wls", "bounded", "ridge"]
+    res = r.invoke(app, ["identify", str(out), "--method", "lasso"])
+    assert res.exit_code == 2 and "--method" in res.stderr
+
+
+def test_design_beats_random_choice(robot):
+    g = np.random.default_rng(3)
+    qc = g.uniform(robot.lower, robot.upper, (150, 6))
+    wc = np.hstack([g.normal(0, 300, (150, 3)), g.normal(0, 20, (150, 3))])
+    d = sp.design_experiment(robot, qc, wc, 20)
+    M = sp.identification.design.information(robot, qc, wc)
+    rand = [np.linalg.slogdet(M[g.choice(150, 20, replace=False)].sum(0))[1] for _ in range(50)]
+    assert d.logdet >= max(rand)
