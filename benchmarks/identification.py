@@ -104,18 +104,21 @@ def timings(robot, repeats=20):
             ts.append(time.perf_counter() - t)
         print(f"  {m:8s} {statistics.median(ts) * 1e3:8.2f} ms")
     g = np.random.default_rng(2)
-    qc = g.uniform(robot.lower, robot.upper, (1000, 6))
-    qc = qc[sp.singularity_margins(robot, qc).ok()]
+    qc = g.uniform(robot.lower, robot.upper, (2000, 6))
+    qc = qc[sp.singularity_margins(robot, qc).ok()][:1000]
     wc = np.hstack([g.normal(0, 300, (len(qc), 3)), g.normal(0, 20, (len(qc), 3))])
     t = time.perf_counter()
     d = sp.design_experiment(robot, qc, wc, 25, sigma=(5e-6, np.deg2rad(0.001)))
     td = time.perf_counter() - t
-    grid = sp.identification.design.information(robot, sp.thesis_postures(robot), wc[:125],
-                                                sigma=(5e-6, np.deg2rad(0.001))).sum(0)
-    _, cg, seg = sp.identification.design._summary(grid)
-    print(f"  design 25 of {len(qc)} candidates: {td:.2f} s; cond {d.condition_number:.3g} "
-          f"(grid of 125: {cg:.3g}); relative se per joint " + " ".join(f"{v:.2g}" for v in d.se_rel)
-          + " (grid: " + " ".join(f"{v:.2g}" for v in seg) + ")")
+    print(f"  design 25 of {len(qc)} candidates: {td:.2f} s; cond {d.condition_number:.3g}; "
+          f"relative se per joint " + " ".join(f"{v:.2g}" for v in d.se_rel))
+    qg = sp.thesis_postures(robot)
+    for label, wg in (("60 N axial (its loads)", np.tile([0, 0, -60.0, 0, 0, 0], (125, 1))),
+                      ("varied wrenches", wc[:125])):
+        M = sp.identification.design.information(robot, qg, wg, sigma=(5e-6, np.deg2rad(0.001))).sum(0)
+        _, cg, seg = sp.identification.design._summary(M)
+        print(f"  dissertation grid, 125 tests, {label}: cond {cg:.3g}; relative se "
+              + " ".join(f"{v:.2g}" for v in seg))
 
 
 def main():

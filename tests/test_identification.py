@@ -118,3 +118,15 @@ def test_design_beats_random_choice(robot):
     M = sp.identification.design.information(robot, qc, wc)
     rand = [np.linalg.slogdet(M[g.choice(150, 20, replace=False)].sum(0))[1] for _ in range(50)]
     assert d.logdet >= max(rand)
+
+
+def test_bootstrap_intervals_cover(robot, rig):
+    q, w = rig
+    m = sp.simulate_measurements(robot, q, w, k_true=K_TRUE, noise="tracker", rng=11)
+    a = sp.identify(m, robot, "bounded")
+    b = sp.identify(m, robot, "bounded", bootstrap=60, rng=0)
+    np.testing.assert_allclose(a.stiffness, b.stiffness)
+    # bootstrap and covariance intervals agree in width to within a factor 2 on this well-posed data
+    wa, wb = np.diff(a.ci, axis=1)[:, 0], np.diff(b.ci, axis=1)[:, 0]
+    assert np.all((wb / wa > 0.5) & (wb / wa < 2.0))
+    assert any("bootstrap" in t for t in b.notes)

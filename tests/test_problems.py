@@ -14,3 +14,21 @@ def test_ik_demo_problem():
     for t in res["targets"]:
         assert t["count"] > 0
         assert t["max_position_error_m"] < 1e-9 and t["max_rotation_error_rad"] < 1e-9
+
+
+def test_identification_problem_runs_and_states_its_outcome():
+    import json
+    from typer.testing import CliRunner
+    from stiffpose.cli import app
+    res = CliRunner().invoke(app, ["solve", str(ROOT / "problems/identification_thesis.toml"), "--json"])
+    assert res.exit_code == 0, res.stderr
+    d = json.loads(res.stdout)
+    by = {r["method"]: r for r in d["results"]}
+    k_mp = np.array([np.inf if v is None else v for v in by["mp"]["stiffness"]])
+    assert np.any(~np.isfinite(k_mp) | (k_mp <= 0))
+    for m in ("bounded", "ridge"):
+        k = np.array(by[m]["stiffness"], dtype=float)
+        assert np.all(np.isfinite(k) & (k > 0))
+        assert not any(by[m]["identifiable"])
+    robot = sp.load_robot("fanuc_m10ia")
+    np.testing.assert_allclose(by["ridge"]["stiffness"], robot.stiffness)

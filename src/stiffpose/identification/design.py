@@ -41,9 +41,14 @@ def information(robot, q, wrench, sigma=(1e-4, 1e-3), rows: int = 6, prior=None)
 
 
 def _summary(M_sum):
-    s = np.linalg.eigvalsh(M_sum)
-    cond = float(np.sqrt(s.max() / s.min())) if s.min() > 0 else float("inf")
-    se = np.sqrt(np.diag(np.linalg.pinv(M_sum)))
+    """(log det, condition number of B̃, relative standard errors) of an information matrix."""
+    s, V = np.linalg.eigh(M_sum)
+    null = s <= 1e-12 * s.max()
+    cond = float(np.sqrt(s.max() / s.min())) if not null.any() else float("inf")
+    inv = np.where(null, np.inf, 1.0 / np.where(null, 1.0, s))
+    V2 = V ** 2
+    with np.errstate(invalid="ignore"):
+        se = np.sqrt(np.where(V2 > 1e-20, V2 * inv, 0.0).sum(axis=1))
     sign, ld = np.linalg.slogdet(M_sum)
     return (float(ld) if sign > 0 else -np.inf), cond, se
 
@@ -79,8 +84,10 @@ def design_experiment(robot, q, wrench, m: int, sigma=(1e-4, 1e-3), rows: int = 
         raise InputError(f"m: expected 1 ≤ m ≤ {K} candidates, got {m}")
     Mi = information(robot, q, wrench, sigma, rows, prior)
     n = Mi.shape[-1]
-    scale = np.trace(Mi.sum(0)) / n
-    Mi_s = Mi / scale
+    # congruence scaling D M D with D = diag(mean M)^(-1/2): log det shifts by a
+    # constant (same optimum) and the conic solver sees a well-conditioned problem
+    dg = np.sqrt(np.maximum(np.diagonal(Mi.mean(0)), 1e-300))
+    Mi_s = Mi / dg[None, :, None] / dg[None, None, :]
     lam = cp.Variable(K, nonneg=True)
     Mflat = Mi_s.reshape(K, n * n)
     Msum = cp.reshape(Mflat.T @ lam, (n, n), order="C")

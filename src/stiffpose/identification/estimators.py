@@ -150,6 +150,20 @@ def _solve_qp(Bt, ct, lam, lo, hi):
     raise SolverError("identify: both Clarabel and OSQP failed: " + "; ".join(notes))
 
 
+def _bootstrap_ci(A, meas, w, xp, kp, method, lam, lo, hi, reps, g):
+    """Percentile 95 % intervals on k from pose-resampled re-solves."""
+    m, rows, n = A.shape
+    Wm = w.reshape(m, rows)
+    ks = np.empty((reps, n))
+    for b in range(reps):
+        idx = g.integers(0, m, m)
+        Bt = (A[idx] * Wm[idx][..., None]).reshape(-1, n) * xp
+        ct = (meas.deflection[idx] * Wm[idx]).reshape(-1)
+        z, _, _ = _solve_qp(Bt, ct, 0.0 if method == "bounded" else min(lam, 1e12), lo, hi)
+        ks[b] = kp / z
+    return np.stack([np.quantile(ks, 0.025, axis=0), np.quantile(ks, 0.975, axis=0)], axis=-1)
+
+
 def _s2(Bt, ct) -> float:
     """Residual variance of the weighted least-squares fit (for unknown σ)."""
     z = np.linalg.lstsq(Bt, ct, rcond=None)[0]
@@ -168,7 +182,8 @@ def _k_interval(x, var, z95=Z95):
 
 
 def identify(meas: Measurements, robot, method: str = "bounded", prior=None,
-             bounds=(1e-3, 1e3), lam: float | None = None) -> IdentificationResult:
+             bounds=(1e-3, 1e3), lam: float | None = None, bootstrap: int = 0,
+             rng=None) -> IdentificationResult:
     """Identify joint stiffness from measurements.
 
     Parameters
@@ -184,6 +199,11 @@ def identify(meas: Measurements, robot, method: str = "bounded", prior=None,
         (so stiffness within [prior / hi, prior / lo]).
     lam : float, optional
         Fix the ridge λ instead of choosing it by GCV (for studies only).
+    bootstrap : int
+        For ``bounded`` and ``ridge``: replace the covariance intervals by
+        percentile intervals from this many pose-resampled re-solves (the cvxpy
+        problem is re-used, ≈ 8 ms each). 0 keeps the covariance intervals.
+    rng : seed or Generator for the bootstrap.
 
     Examples
     --------
@@ -215,6 +235,7 @@ def identify(meas: Measurements, robot, method: str = "bounded", prior=None,
     trans = np.tile(np.arange(meas.rows) < 3, meas.m)
     notes: list[str] = []
     solver, status_extra, lam_used = "", None, None
+    lo_v, hi_v = np.full(n, lo_r), np.full(n, hi_r)
 
     if method == "mp":
         x = np.linalg.pinv(B) @ c
@@ -268,6 +289,11 @@ def identify(meas: Measurements, robot, method: str = "bounded", prior=None,
     ci = _k_interval(x, var)
     if method == "bounded" or method == "ridge":
         ci = np.clip(np.nan_to_num(ci, nan=0.0), (kp / hi_r)[:, None], (kp / lo_r)[:, None])
+    if bootstrap and method in ("bounded", "ridge"):
+        ci = _bootstrap_ci(A, meas, w, xp, kp, method, lam_used, lo_v if method == "ridge" else
+                           np.full(n, lo_r), hi_v if method == "ridge" else np.full(n, hi_r),
+                           int(bootstrap), np.random.default_rng(rng))
+        notes.append(f"intervals: percentile bootstrap over {int(bootstrap)} pose resamples")
     rw = (B @ x - c) * w
     res_rms = float(np.sqrt(np.mean(rw ** 2)))
     res_m = float(np.sqrt(np.mean((B @ x - c)[trans] ** 2)))
