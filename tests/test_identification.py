@@ -130,3 +130,21 @@ def test_bootstrap_intervals_cover(robot, rig):
     wa, wb = np.diff(a.ci, axis=1)[:, 0], np.diff(b.ci, axis=1)[:, 0]
     assert np.all((wb / wa > 0.5) & (wb / wa < 2.0))
     assert any("bootstrap" in t for t in b.notes)
+
+
+def test_solver_failure_falls_back_to_osqp_and_says_so(robot, rig, monkeypatch):
+    import cvxpy as cp
+    q, w = rig
+    m = sp.simulate_measurements(robot, q, w, k_true=K_TRUE, noise="none")
+    real = cp.Problem.solve
+
+    def broken(self, *a, solver=None, **kw):
+        if solver == cp.CLARABEL:
+            raise cp.error.SolverError("simulated Clarabel crash")
+        return real(self, *a, solver=solver, **kw)
+
+    monkeypatch.setattr(cp.Problem, "solve", broken)
+    res = sp.identify(m, robot, "bounded")
+    assert res.solver == "osqp" and res.status == "fallback"
+    assert any("simulated Clarabel crash" in t for t in res.notes)
+    np.testing.assert_allclose(res.stiffness, K_TRUE, rtol=1e-4)
