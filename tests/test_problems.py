@@ -32,3 +32,20 @@ def test_identification_problem_runs_and_states_its_outcome():
         assert not any(by[m]["identifiable"])
     robot = sp.load_robot("fanuc_m10ia")
     np.testing.assert_allclose(by["ridge"]["stiffness"], robot.stiffness)
+
+
+def test_zone_problem_states_its_outcome():
+    doc = pb.load_problem(ROOT / "problems/zone_thesis_points.toml")
+    res = pb.solve_zone(doc)
+    for z in res["zones"]:
+        assert z.fraction >= 0.94
+        assert z.thesis.mask.mean() <= 0.21
+        assert z.reachable[z.thesis.mask].all()
+
+
+def test_workspace_problem_states_its_outcome():
+    doc = pb.load_problem(ROOT / "problems/workspace.toml")
+    c = pb.solve_workspace(doc)["cloud"]
+    assert 0.25 < c.singular.mean() < 0.4
+    j2 = np.stack([0.15 * np.cos(c.q[:, 0]), 0.15 * np.sin(c.q[:, 0]), np.full(len(c.q), 0.45)], 1)
+    assert np.linalg.norm(c.points - j2, axis=1).max() <= 1.42 + 0.1

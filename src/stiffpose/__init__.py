@@ -14,6 +14,8 @@ from .stiffness import Equilibrium, complementary_stiffness, compliance, deflect
 from . import identification
 from .identification import (Measurements, design_experiment, identify, read_measurements,
                              simulate_measurements, thesis_grid, thesis_postures, write_measurements)
+from .dexterity import ZoneResult, dexterous_zone, thesis_zone
+from .workspace import CapabilityMap, WorkspaceCloud, capability_map, workspace_cloud
 from .singularity import SingularityLimits, SingularityMargins, singularity_margins
 
 __version__ = "0.1.0"
@@ -24,5 +26,6 @@ __all__ = [
     "SingularityMargins", "SolverError", "StiffposeError", "abg_to_matrix", "load_robot",
     "matrix_to_abg", "singularity_margins", "tool_direction", "identification", "Measurements",
     "design_experiment", "identify", "read_measurements", "simulate_measurements", "thesis_grid",
-    "thesis_postures", "write_measurements",
+    "thesis_postures", "write_measurements", "ZoneResult", "dexterous_zone", "thesis_zone",
+    "CapabilityMap", "WorkspaceCloud", "capability_map", "workspace_cloud",
 ]

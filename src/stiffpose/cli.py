@@ -23,7 +23,7 @@ from .kinematics import BRANCH_NAMES
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="Posture planning for stiff robot drilling (VJM stiffness model).")
-out = Console()
+out = Console(markup=False)
 err = Console(stderr=True)
 
 JSON = typer.Option(False, "--json", help="Print one JSON object on stdout instead of tables.")
@@ -163,7 +163,7 @@ def ik(xyz: str = typer.Argument(..., help="TCP position x,y,z in world [m]."),
 @guarded
 def solve(problem: Path = typer.Argument(..., help="A problem file, problems/<name>.toml."),
           json: bool = JSON, out_dir: Optional[Path] = OUT):
-    """Run any problem file (kind = kinematics | identification)."""
+    """Run any problem file (kind = kinematics | identification | zone | workspace)."""
     from . import problem as pb
     doc = pb.load_problem(problem)
     if doc["kind"] == "kinematics":
@@ -184,6 +184,39 @@ def solve(problem: Path = typer.Argument(..., help="A problem file, problems/<na
         bad = [o["name"] for o in res["targets"] if not o["count"]]
         if bad:
             raise InfeasibleError(f"{problem}: unreachable targets: {', '.join(bad)}")
+    elif doc["kind"] == "zone":
+        res = pb.solve_zone(doc)
+        zones = res.pop("zones")
+        res["zones"] = [z.to_dict() for z in zones]
+        if out_dir is not None:
+            from .plots import plot_zone
+            for i, z in enumerate(zones):
+                plot_zone(z, Path(out_dir) / f"zone_{i + 1}.png")
+        _emit(res, json, out_dir)
+        if not json:
+            t = Table(title=f"{problem}: exact dexterous zones, {res['robot']}")
+            for c in ("point [m]", "reachable", "dissertation estimate", "exact inside estimate",
+                      "least deflection [µm]", "at α, β [deg]"):
+                t.add_column(c, justify="right")
+            for z, d in zip(zones, res["zones"]):
+                b = d.get("best", {})
+                t.add_row(", ".join(f"{v:.2f}" for v in z.point), f"{z.fraction:.1%}",
+                          f"{z.thesis.mask.mean():.1%}" if z.thesis else "–",
+                          f"{d['thesis']['exact_fraction_inside_thesis']:.0%}" if z.thesis and z.thesis.mask.any() else "–",
+                          f"{b['deflection_m'] * 1e6:.2f}" if b else "–",
+                          f"{b['alpha_deg']:.0f}, {b['beta_deg']:.0f}" if b else "–")
+            out.print(t)
+    elif doc["kind"] == "workspace":
+        res = pb.solve_workspace(doc)
+        cloud = res.pop("cloud")
+        res.update(cloud.to_dict())
+        if out_dir is not None:
+            from .plots import plot_workspace
+            res["plot"] = plot_workspace(cloud, Path(out_dir) / "workspace.png")
+        _emit(res, json, out_dir)
+        if not json:
+            out.print(f"{res['robot']}: {res['samples']} samples, {res['singular_fraction']:.1%} near-singular, "
+                      f"bbox {np.round(res['bbox_min'], 3).tolist()} … {np.round(res['bbox_max'], 3).tolist()} m")
     else:
         from .identification.cli import solve_identification
         solve_identification(doc, json, out_dir)
@@ -227,6 +260,75 @@ def identify(data: Path = typer.Argument(..., help="Measurement CSV."), robot: s
     _emit({"robot": r.name, "data": data, "results": [x.to_dict() for x in results]}, json, out_dir)
     if not json:
         out.print(results_table(results, r, f"{data}: {meas.m} measurements"))
+
+
+@app.command()
+@guarded
+def workspace(robot: str = ROBOT, samples: int = typer.Option(100_000, help="Joint-space samples."),
+              method: str = typer.Option("random", help="random | grid (n steps per joint)"),
+              seed: int = typer.Option(0, help="Random seed."),
+              plot: Optional[Path] = typer.Option(None, help="Figure to write (PNG)."),
+              json: bool = JSON, out_dir: Optional[Path] = OUT):
+    """Workspace cloud: reachable vs near-singular samples (3-D and top/front/side views)."""
+    from .robot import load_robot
+    from .workspace import workspace_cloud
+    r = load_robot(robot)
+    c = workspace_cloud(r, samples, method, rng=seed)
+    res = {"robot": r.name, **c.to_dict()}
+    if plot:
+        from .plots import plot_workspace
+        res["plot"] = plot_workspace(c, plot, title=f"{r.name}: {len(c.points)} samples")
+    _emit(res, json, out_dir)
+    if not json:
+        t = Table(title=f"{r.name}: workspace, {len(c.points)} samples ({method})")
+        t.add_column("quantity")
+        t.add_column("value", justify="right")
+        t.add_row("near-singular fraction", f"{c.singular.mean():.1%}")
+        for k, lab in ((0, "x"), (1, "y"), (2, "z")):
+            t.add_row(f"{lab} range [m]", f"{c.points[:, k].min():.3f} … {c.points[:, k].max():.3f}")
+        t.add_row("max distance from base origin [m]", f"{np.linalg.norm(c.points, axis=1).max():.3f}")
+        out.print(t)
+
+
+@app.command()
+@guarded
+def zone(point: str = typer.Option(..., help="Point x,y,z in world [m]."), robot: str = ROBOT,
+         wrench: Optional[str] = typer.Option(None, help="Load in tool axes Fx,Fy,Fz,Mx,My,Mz [N, N·m], "
+                                                         "e.g. 0,0,-250,0,0,-3 for drilling."),
+         step: float = typer.Option(5.0, help="Grid step [deg]."),
+         objective: str = typer.Option("norm", help="norm | lateral | worst_case"),
+         tool_xyz: Optional[str] = typer.Option(None, help="TCP position in tool0 [m], x,y,z."),
+         tool_rpy: Optional[str] = typer.Option(None, help="TCP roll,pitch,yaw in tool0 [rad]."),
+         plot: Optional[Path] = typer.Option(None, help="Figure to write (PNG)."),
+         json: bool = JSON, out_dir: Optional[Path] = OUT):
+    """Exact α/β dexterous zone at a point (all branches, limits, singularity margins)."""
+    from .dexterity import dexterous_zone
+    r = _robot(robot, tool_xyz, tool_rpy, False)
+    p = parse_vec(point, 3, "--point")
+    w = parse_vec(wrench, 6, "--wrench") if wrench else None
+    z = dexterous_zone(r, p, step, w, objective=objective)
+    res = {"robot": r.name, **z.to_dict()}
+    if plot:
+        from .plots import plot_zone
+        res["plot"] = plot_zone(z, plot)
+    _emit(res, json, out_dir)
+    if not json:
+        t = Table(title=f"{r.name}: dexterous zone at {p.tolist()} m ({step:g}° grid)")
+        t.add_column("quantity")
+        t.add_column("value", justify="right")
+        t.add_row("reachable directions", f"{z.fraction:.1%} of {z.reachable.size}")
+        if z.thesis is not None:
+            t.add_row("dissertation estimate covers", f"{z.thesis.mask.mean():.1%}")
+            t.add_row("β range of the estimate [deg]", " … ".join(f"{v:.1f}" for v in np.rad2deg(z.thesis.beta_range)))
+        d = res.get("best")
+        if d:
+            t.add_row("least deflection [µm]", f"{d['deflection_m'] * 1e6:.2f}")
+            t.add_row("at α, β, γ [deg]", f"{d['alpha_deg']:.1f}, {d['beta_deg']:.1f}, {d['gamma_deg']:.1f}")
+            t.add_row("worst reachable deflection [µm]", f"{np.nanmax(z.deflection) * 1e6:.2f}")
+        out.print(t)
+    if not z.reachable.any():
+        raise InfeasibleError(f"point {p.tolist()}: no tool direction is reachable within the joint "
+                              f"limits and singularity margins")
 
 
 def main():  # pragma: no cover - entry point

@@ -190,22 +190,26 @@ def chain_fk_jacobian(chain: Chain, q):
     return T.reshape(batch + (4, 4)), J.reshape(batch + (6, chain.n))
 
 
-def chain_axes(chain: Chain, q):
+def chain_axes(chain: Chain, q, tcp: bool = False):
     """Joint axes and origins in world: ``z (..., n, 3)``, ``p (..., n, 3)`` [m].
 
     ``z_i`` is joint i's axis direction for *increasing public* q_i (sign
-    applied); ``p_i`` a point on it.
+    applied); ``p_i`` a point on it.  With ``tcp=True`` also the TCP
+    positions ``(..., 3)`` from the same walk.
     """
     q = _as_q(q, chain.n)
     batch = q.shape[:-1]
     q2 = q.reshape(-1, chain.n)
     z = np.empty((len(q2), chain.n, 3))
     p = np.empty((len(q2), chain.n, 3))
+    pt = np.empty((len(q2), 3))
     for a, qb in _blocks(q2):
-        _, (zs, ps) = _walk(chain, qb, joints=True)
+        frame, (zs, ps) = _walk(chain, qb, joints=True)
         z[a:a + len(qb)] = np.transpose(np.stack(zs), (2, 0, 1)) * chain.sign[:, None]
         p[a:a + len(qb)] = np.transpose(np.stack(ps), (2, 0, 1))
-    return z.reshape(batch + (chain.n, 3)), p.reshape(batch + (chain.n, 3))
+        pt[a:a + len(qb)] = frame[3].T
+    out = (z.reshape(batch + (chain.n, 3)), p.reshape(batch + (chain.n, 3)))
+    return out + (pt.reshape(batch + (3,)),) if tcp else out
 
 
 def chain_frames(chain: Chain, q) -> np.ndarray:
@@ -575,6 +579,36 @@ def opw_ik(chain: Chain, opw: OPWParameters, T_opwflange_tip: np.ndarray, lower,
         sol, src, per = wind_rows(th, ok, lower, upper)
         parts.append((sol, src % 8, per))
     return _pack(chain, T2, pack_rows(parts, chain.n), batch, True, "opw", verify)
+
+
+def opw_ik_candidates(chain: Chain, opw: OPWParameters, T_opwflange_tip: np.ndarray, lower, upper, T):
+    """One in-limit representative per OPW branch (no winding expansion): the fast path
+    for feasibility searches.
+
+    Returns ``q (..., 8, 6)`` (each joint at its smallest in-limit 2π winding,
+    NaN where none), ``valid (..., 8)``.  Windings change neither FK, the
+    Jacobian nor the singularity measures, so a branch is feasible iff its
+    representative is.
+    """
+    T2, batch = _check_targets(T)
+    pre, post = inv_transform(chain.T_base), inv_transform(T_opwflange_tip)
+    lo, hi = np.asarray(lower, float), np.asarray(upper, float)
+    q_out = np.empty((len(T2), 8, 6))
+    v_out = np.empty((len(T2), 8), dtype=bool)
+    for a in range(0, len(T2), CHUNK):
+        Tc = T2[a:a + CHUNK]
+        th, suspect = opw_ik_raw(opw, pre @ Tc @ post)
+        th += opw.offsets
+        th *= opw.sign_corrections
+        ok = ~np.isnan(th[..., 0])
+        ok = _polish(chain, Tc, th, ok, suspect)
+        with np.errstate(invalid="ignore"):
+            qmin = th + TWO_PI * np.ceil((lo - 1e-12 - th) / TWO_PI)
+            inl = np.all(qmin <= hi + 1e-12, axis=-1)
+        ok &= inl
+        q_out[a:a + len(Tc)] = np.where(ok[..., None], np.clip(qmin, lo, hi), np.nan)
+        v_out[a:a + len(Tc)] = ok
+    return q_out.reshape(batch + (8, 6)), v_out.reshape(batch + (8,))
 
 
 def numeric_ik(chain: Chain, lower, upper, T, seeds: int = 64, rng=None, verify: bool = True):

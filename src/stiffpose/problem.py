@@ -18,7 +18,7 @@ from .frames import abg_to_matrix, pose_error, rpy_to_matrix, transform
 from .robot import Robot, data_root, load_robot
 from .units import factor
 
-KINDS = ("kinematics", "identification")
+KINDS = ("kinematics", "identification", "zone", "workspace")
 
 
 def read_toml(path) -> dict:
@@ -132,3 +132,34 @@ def solve_kinematics(doc: dict) -> dict:
         })
     return {"kind": "kinematics", "robot": robot.name, "status": "ok" if all(o["count"] for o in out)
             else "unreachable", "targets": out}
+
+
+def solve_zone(doc: dict) -> dict:
+    """Dexterous zones at listed points: ``points``, ``step_deg``, optional ``wrench`` (tool axes)."""
+    from .dexterity import dexterous_zone
+    where = str(doc["_path"])
+    robot = _robot_of(doc, where)
+    pts = doc.get("points")
+    if not isinstance(pts, list) or not pts:
+        raise InputError(f"{where}: points: expected a non-empty list of [x, y, z]")
+    step = doc.get("step_deg", 5.0)
+    if not isinstance(step, (int, float)) or isinstance(step, bool):
+        raise InputError(f"{where}: step_deg: expected a number, got {step!r}")
+    w = numbers(doc, "wrench", where, 6) if "wrench" in doc else None
+    zones = []
+    for i, p in enumerate(pts):
+        pv = numbers({"p": p}, "p", f"{where}: points[{i}]", 3)
+        zones.append(dexterous_zone(robot, pv, float(step), w))
+    return {"kind": "zone", "robot": robot.name, "zones": zones}
+
+
+def solve_workspace(doc: dict) -> dict:
+    """A workspace cloud: ``samples``, ``method`` (random | grid), ``seed``."""
+    from .workspace import workspace_cloud
+    where = str(doc["_path"])
+    robot = _robot_of(doc, where)
+    n = doc.get("samples", 100000)
+    if not isinstance(n, int) or isinstance(n, bool) or n < 1:
+        raise InputError(f"{where}: samples: expected a positive integer, got {n!r}")
+    return {"kind": "workspace", "robot": robot.name,
+            "cloud": workspace_cloud(robot, n, doc.get("method", "random"), rng=doc.get("seed", 0))}

@@ -157,6 +157,23 @@ class Robot:
                               T_world_tcp, verify=verify)
         return kin.numeric_ik(self.chain, self.lower, self.upper, T_world_tcp)
 
+    def ik_candidates(self, T_world_tcp):
+        """One in-limit solution per branch, for feasibility searches.
+
+        ``T (..., 4, 4)`` → ``q (..., S, n)``, ``valid (..., S)``, ``branch (..., S)``:
+        S = 8 OPW branches (each joint at its smallest in-limit winding); for a
+        numerical robot every solution :meth:`ik` finds.
+        """
+        if self.opw is not None:
+            q, v = kin.opw_ik_candidates(self.chain, self.opw, self._T_opw_tip, self.lower,
+                                         self.upper, T_world_tcp)
+            return q, v, np.broadcast_to(np.arange(8), v.shape)
+        s = self.ik(np.asarray(T_world_tcp)[None] if np.ndim(T_world_tcp) == 2 else T_world_tcp)
+        q, v, b = s.q, s.valid, s.branch
+        if np.ndim(T_world_tcp) == 2:
+            q, v, b = q[0], v[0], b[0]
+        return q, v, b
+
     def body_frames(self, q) -> np.ndarray:
         """Body frames ``(..., n) -> (..., n + 1, 4, 4)``: base, then each moving body."""
         F = kin.chain_frames(self.chain, q)

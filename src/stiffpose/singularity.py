@@ -62,10 +62,7 @@ class SingularityMargins:
 
     def ok(self, limits: SingularityLimits = SingularityLimits()) -> np.ndarray:
         """Bool array: every per-type margin respected."""
-        e = np.deg2rad(limits.elbow_deg)
-        return ((self.wrist >= np.sin(np.deg2rad(limits.wrist_deg)))
-                & (self.shoulder >= limits.shoulder_m)
-                & (self.elbow >= e) & (self.elbow <= np.pi - e))
+        return margins_ok(self.wrist, self.shoulder, self.elbow, limits)
 
     def violated(self, limits: SingularityLimits = SingularityLimits()) -> dict:
         """Which margins fail, as bool arrays by name."""
@@ -78,6 +75,34 @@ class SingularityMargins:
         return {"wrist_sin_q5": self.wrist.tolist(), "shoulder_m": self.shoulder.tolist(),
                 "elbow_rad": self.elbow.tolist(), "manipulability": self.manipulability.tolist(),
                 "inv_condition": self.inv_condition.tolist()}
+
+
+def joint_margins(robot, q):
+    """The per-type measures only (no Jacobian): ``(wrist, shoulder, elbow)``, each ``(...)``.
+
+    The fast path for large searches; see :func:`singularity_margins`.
+    """
+    if robot.n != 6:
+        raise InputError(f"robot {robot.name!r}: singularity measures need 6 joints, it has {robot.n}")
+    q = check_array(q, "q", (6,), finite=False)
+    z, p = kin.chain_axes(robot.chain, np.nan_to_num(q))
+    wrist = np.abs(np.sin(q[..., 4]))
+    wc = p[..., 4, :]                          # a point of the J5 axis: the wrist centre
+    d = wc - p[..., 0, :]
+    z1 = z[..., 0, :]
+    shoulder = np.linalg.norm(d - np.sum(d * z1, axis=-1, keepdims=True) * z1, axis=-1)
+    u = p[..., 1, :] - p[..., 2, :]
+    v = wc - p[..., 2, :]
+    elbow = np.arctan2(np.linalg.norm(np.cross(u, v), axis=-1), np.sum(u * v, axis=-1))
+    return wrist, shoulder, elbow
+
+
+def margins_ok(wrist, shoulder, elbow, limits: "SingularityLimits" = None) -> np.ndarray:
+    """Bool: every per-type margin respected (arrays from :func:`joint_margins`)."""
+    limits = SingularityLimits() if limits is None else limits
+    e = np.deg2rad(limits.elbow_deg)
+    return ((wrist >= np.sin(np.deg2rad(limits.wrist_deg))) & (shoulder >= limits.shoulder_m)
+            & (elbow >= e) & (elbow <= np.pi - e))
 
 
 def singularity_margins(robot, q, length_scale: float = 1.0) -> SingularityMargins:
@@ -100,18 +125,8 @@ def singularity_margins(robot, q, length_scale: float = 1.0) -> SingularityMargi
     >>> round(float(m.wrist), 4), round(float(m.shoulder), 3)
     (0.4794, 0.79)
     """
-    if robot.n != 6:
-        raise InputError(f"robot {robot.name!r}: singularity measures need 6 joints, it has {robot.n}")
     q = check_array(q, "q", (6,))
-    z, p = kin.chain_axes(robot.chain, q)
-    wrist = np.abs(np.sin(q[..., 4]))
-    wc = p[..., 4, :]                          # a point of the J5 axis: the wrist centre
-    d = wc - p[..., 0, :]
-    z1 = z[..., 0, :]
-    shoulder = np.linalg.norm(d - np.sum(d * z1, axis=-1, keepdims=True) * z1, axis=-1)
-    u = p[..., 1, :] - p[..., 2, :]
-    v = wc - p[..., 2, :]
-    elbow = np.arctan2(np.linalg.norm(np.cross(u, v), axis=-1), np.sum(u * v, axis=-1))
+    wrist, shoulder, elbow = joint_margins(robot, q)
     J = robot.jacobian(q)
     manip = np.sqrt(np.maximum(np.linalg.det(J @ np.swapaxes(J, -1, -2)), 0.0))
     Js = J.copy()

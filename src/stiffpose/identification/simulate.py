@@ -8,6 +8,7 @@ from ..checks import check_array, check_positive
 from ..errors import InputError
 from ..frames import abg_to_matrix, transform
 from ..stiffness import deflection
+from ..workspace import thesis_grid
 from .io import Measurements
 
 #: the dissertation's noise (method.md §7): translation σ 0.1 mm (accelerometer),
@@ -18,21 +19,6 @@ THESIS_NOISE = {"translation": 1e-4, "rotation": np.deg2rad(0.05), "force": 0.1,
 TRACKER_NOISE = {"translation": 5e-6, "rotation": np.deg2rad(0.001), "force": 0.2,
                  "moment": 0.02, "joint": np.deg2rad(0.001)}
 NOISE = {"thesis": THESIS_NOISE, "tracker": TRACKER_NOISE, "none": {}}
-
-
-def thesis_grid() -> np.ndarray:
-    """The dissertation's 125 test points, cylindrical about J1 (method.md §5), ``(125, 3)`` [m].
-
-    r ∈ {0.4 … 1.2} m, θ ∈ {−60 … 60}°, z ∈ {0.1 … 0.9} m.
-
-    >>> thesis_grid().shape
-    (125, 3)
-    """
-    r = np.array([0.4, 0.6, 0.8, 1.0, 1.2])
-    th = np.deg2rad([-60.0, -30.0, 0.0, 30.0, 60.0])
-    z = np.array([0.1, 0.3, 0.5, 0.7, 0.9])
-    R, TH, Z = np.meshgrid(r, th, z, indexing="ij")
-    return np.stack([R * np.cos(TH), R * np.sin(TH), Z], axis=-1).reshape(-1, 3)
 
 
 def thesis_postures(robot, points=None, beta: float = -np.pi / 2, gamma: float = 0.0):

@@ -1,0 +1,239 @@
+"""The dexterous zone at a point: which tool directions (α, β) are reachable.
+
+Exact on an (α, β) grid: for every direction, every IK branch (each joint at an
+in-limit winding) and the rotation γ about the tool axis are searched under
+joint limits and singularity margins (method.md §5).  With the TCP on the J6
+axis and J6 free over ≥ 2π, γ changes neither reachability nor the margins
+(nor the deflection under an axial load), so one γ is exact; otherwise γ is
+sampled.  The dissertation's closed-form estimate (its eqs. 6-2 to 6-11) is
+computed beside it as ``.thesis``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .checks import check_array
+from .errors import InputError
+from .frames import abg_to_matrix, transform
+from .singularity import SingularityLimits, joint_margins, margins_ok
+
+OBJECTIVES = ("norm", "lateral", "worst_case")
+
+
+def on_axis_tool(robot) -> bool:
+    """True when the TCP lies on the J6 axis and J6 can turn a full 2π."""
+    T = robot.chain.T_tip
+    return bool(np.hypot(T[0, 3], T[1, 3]) < 1e-12 and robot.upper[-1] - robot.lower[-1] >= 2 * np.pi - 1e-9)
+
+
+def tool_wrench(R, wrench_tool) -> np.ndarray:
+    """A wrench given in tool axes, expressed in world: ``R (..., 3, 3)``, ``(6,)`` → ``(..., 6)``."""
+    w = np.asarray(wrench_tool, float)
+    return np.concatenate([R @ w[:3], R @ w[3:]], axis=-1)
+
+
+def deflection_objective(dt, d, wrench_world, C=None, objective: str = "norm") -> np.ndarray:
+    """Scalar deflection measure [m] (method.md §8).
+
+    ``norm`` ‖δp‖; ``lateral`` the part of δp perpendicular to the tool axis
+    ``d``; ``worst_case`` ‖F‖ · σ_max of the translational compliance ``C``.
+    """
+    dp = dt[..., :3]
+    if objective == "norm":
+        return np.linalg.norm(dp, axis=-1)
+    if objective == "lateral":
+        return np.linalg.norm(dp - np.sum(dp * d, axis=-1, keepdims=True) * d, axis=-1)
+    if objective == "worst_case":
+        if C is None:
+            raise InputError("worst_case objective needs the compliance")
+        s = np.linalg.eigvalsh(0.5 * (C[..., :3, :3] + np.swapaxes(C[..., :3, :3], -1, -2)))[..., -1]
+        return np.linalg.norm(wrench_world[..., :3], axis=-1) * s
+    raise InputError(f"objective: expected one of {', '.join(OBJECTIVES)}, got {objective!r}")
+
+
+@dataclass(frozen=True, eq=False)
+class ThesisZone:
+    """The dissertation's closed-form estimate (eqs. 6-2 to 6-11).
+
+    beta_range : (2,) [rad]; alpha_lo, alpha_hi : (nb,) [rad] per β of the grid
+    (NaN where the estimate has no α); mask : (na, nb) on the grid.
+    """
+
+    beta_range: np.ndarray
+    alpha_lo: np.ndarray
+    alpha_hi: np.ndarray
+    mask: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class ZoneResult:
+    """Exact dexterous zone at ``point`` (3,) [m].
+
+    alpha : (na,), beta : (nb,) [rad]; reachable : (na, nb) bool;
+    q : (na, nb, n) a witness posture (NaN where unreachable; the least-deflection
+    one when a wrench is given); branch, gamma : (na, nb) of the witness;
+    deflection : (na, nb) [m] or None; thesis : ThesisZone or None.
+    """
+
+    point: np.ndarray
+    alpha: np.ndarray
+    beta: np.ndarray
+    reachable: np.ndarray
+    q: np.ndarray
+    branch: np.ndarray
+    gamma: np.ndarray
+    deflection: np.ndarray | None
+    objective: str
+    thesis: ThesisZone | None
+
+    @property
+    def fraction(self) -> float:
+        """Reachable fraction of the (α, β) grid cells."""
+        return float(self.reachable.mean())
+
+    def to_dict(self) -> dict:
+        d = {"point": self.point, "alpha_deg": np.rad2deg(self.alpha), "beta_deg": np.rad2deg(self.beta),
+             "reachable_fraction": self.fraction, "reachable": self.reachable,
+             "objective": self.objective}
+        if self.deflection is not None:
+            i = np.nanargmin(np.where(self.reachable, self.deflection, np.inf)) if self.reachable.any() else None
+            d["deflection_m"] = self.deflection
+            if i is not None:
+                a, b = np.unravel_index(i, self.reachable.shape)
+                d["best"] = {"alpha_deg": float(np.rad2deg(self.alpha[a])), "beta_deg": float(np.rad2deg(self.beta[b])),
+                             "gamma_deg": float(np.rad2deg(self.gamma[a, b])), "q": self.q[a, b],
+                             "deflection_m": float(self.deflection[a, b])}
+        if self.thesis is not None:
+            d["thesis"] = {"beta_range_deg": np.rad2deg(self.thesis.beta_range),
+                           "fraction": float(self.thesis.mask.mean()),
+                           "exact_fraction_inside_thesis": float(self.reachable[self.thesis.mask].mean())
+                           if self.thesis.mask.any() else None}
+        return d
+
+
+def thesis_zone(robot, point, alpha, beta) -> ThesisZone | None:
+    """The dissertation's planar estimate of the zone (needs OPW geometry).
+
+    Link lengths: l1 = c1 (J2 height), l2 = a1, l3 = c2 (upper arm), l4 = the
+    J3 → wrist-centre distance √(c3² + a2²), l5 = wrist centre → TCP along
+    the tool axis (c4 plus the tool).  J2 is taken at the point's azimuth.
+    """
+    if robot.opw is None:
+        return None
+    o = robot.opw
+    p = np.asarray(point, float)
+    l1, l2, l3 = o.c1, o.a1, o.c2
+    l45 = np.hypot(o.c3, o.a2) + o.c4 + float(robot.T_flange_tcp[2, 3])
+    a0 = np.arctan2(p[1], p[0])
+    j2 = np.array([l2 * np.cos(a0), l2 * np.sin(a0), l1])
+    b0 = np.arctan2(p[2] - j2[2], np.hypot(p[0] - j2[0], p[1] - j2[1]))
+    rho = np.linalg.norm(p - j2)
+    with np.errstate(invalid="ignore"):
+        dlt = np.arccos(((l45 ** 2 + rho ** 2 - l3 ** 2) / (2 * l45 * rho)))
+    beta_range = np.array([b0 - dlt, b0 + dlt])
+    h = p[2] - l45 * np.sin(beta)
+    da = np.arctan((h - l1) / l3)
+    rxy = np.hypot(p[0], p[1])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        sig = np.arccos((rxy ** 2 + (l45 * np.cos(beta)) ** 2 - (l3 * np.cos(da) + l2) ** 2)
+                        / (2 * rxy * l45 * np.cos(beta)))
+    inb = (beta >= beta_range[0]) & (beta <= beta_range[1])
+    sig = np.where(inb, sig, np.nan)
+    dal = np.abs(((alpha[:, None] - a0 + np.pi) % (2 * np.pi)) - np.pi)
+    mask = dal <= sig[None, :]
+    return ThesisZone(beta_range, a0 - sig, a0 + sig, mask)
+
+
+def _gammas(robot, wrench, n_gamma):
+    if n_gamma is not None:
+        if int(n_gamma) < 1:
+            raise InputError(f"n_gamma: expected ≥ 1, got {n_gamma}")
+        return np.linspace(-np.pi, np.pi, int(n_gamma), endpoint=False)
+    lateral = wrench is not None and (np.any(np.asarray(wrench)[[0, 1, 3, 4]] != 0))
+    return np.zeros(1) if on_axis_tool(robot) and not lateral else np.deg2rad(np.arange(-180, 180, 10.0))
+
+
+def evaluate_directions(robot, point, alpha, beta, gamma, wrench=None, limits=None,
+                        objective: str = "norm"):
+    """Feasibility and deflection of every (α, β, γ, branch) at ``point``.
+
+    ``alpha, beta, gamma``: broadcastable arrays of the target shape ``G``.
+    Returns ``q (G + (S, n))``, ``feasible (G + (S,))``, ``branch``, and the
+    objective ``(G + (S,))`` [m] (inf where infeasible; zeros without a wrench).
+    ``wrench`` is given in tool axes (it turns with the tool).
+    """
+    limits = SingularityLimits() if limits is None else limits
+    A, B, Gm = np.broadcast_arrays(*(np.asarray(v, float) for v in (alpha, beta, gamma)))
+    R = abg_to_matrix(A, B, Gm)
+    T = transform(R, np.broadcast_to(np.asarray(point, float), A.shape + (3,)))
+    shape = A.shape
+    q, valid, branch = robot.ik_candidates(T.reshape(-1, 4, 4))
+    K, S = valid.shape
+    feas = valid.copy()
+    if feas.any():
+        w_, s_, e_ = joint_margins(robot, q[feas])
+        feas[feas] = margins_ok(w_, s_, e_, limits)
+    obj = np.where(feas, 0.0, np.inf)
+    if wrench is not None and feas.any():
+        Rf = np.repeat(R.reshape(-1, 3, 3), S, axis=0).reshape(K, S, 3, 3)[feas]
+        ww = tool_wrench(Rf, wrench)
+        J = robot.jacobian(q[feas])
+        kk = robot.require_stiffness()
+        C = (J / kk) @ np.swapaxes(J, -1, -2)
+        dt = np.einsum("...ab,...b->...a", C, ww)
+        obj[feas] = deflection_objective(dt, Rf[..., :, 2], ww, C, objective)
+    return (q.reshape(shape + (S, robot.n)), feas.reshape(shape + (S,)),
+            np.asarray(branch).reshape(shape + (S,)), obj.reshape(shape + (S,)))
+
+
+def dexterous_zone(robot, point, step_deg: float = 5.0, wrench=None, limits=None,
+                   n_gamma: int | None = None, objective: str = "norm") -> ZoneResult:
+    """The exact dexterous zone at ``point (3,) [m]`` on an (α, β) grid.
+
+    Parameters
+    ----------
+    step_deg : grid step [deg]; α ∈ [−180°, 180°), β ∈ [−90°, 90°].
+    wrench : (6,) [N, N·m] in *tool* axes, optional — e.g. a drilling thrust
+        F and torque M are ``[0, 0, -F, 0, 0, -M]``; the witness is then the
+        least-deflection feasible posture of each cell.
+    limits : SingularityLimits
+    n_gamma : number of γ samples; default 1 when γ cannot matter (TCP on the
+        J6 axis, J6 over 2π, no lateral load), else 36.
+    objective : "norm" | "lateral" | "worst_case"
+
+    Examples
+    --------
+    >>> import stiffpose as sp
+    >>> z = sp.dexterous_zone(sp.load_robot("fanuc_m10ia"), [0.8, 0.0, 0.5], step_deg=15)
+    >>> z.reachable.shape, z.fraction
+    ((24, 13), 1.0)
+    """
+    p = check_array(point, "point", (3,))
+    if p.shape != (3,):
+        raise InputError(f"point: expected 3 numbers, got shape {p.shape}")
+    if not (0 < step_deg <= 90):
+        raise InputError(f"step_deg: expected a step in (0, 90] degrees, got {step_deg}")
+    if wrench is not None:
+        wrench = check_array(wrench, "wrench", (6,))
+    if objective not in OBJECTIVES:
+        raise InputError(f"objective: expected one of {', '.join(OBJECTIVES)}, got {objective!r}")
+    alpha = np.deg2rad(np.arange(-180.0, 180.0 - 1e-9, step_deg))
+    beta = np.deg2rad(np.linspace(-90.0, 90.0, int(round(180.0 / step_deg)) + 1))
+    gam = _gammas(robot, wrench, n_gamma)
+    q, feas, br, obj = evaluate_directions(robot, p, alpha[:, None, None], beta[None, :, None],
+                                           gam[None, None, :], wrench, limits, objective)
+    na, nb, ng, S = feas.shape
+    flat = obj.reshape(na, nb, ng * S)
+    best = np.argmin(flat, axis=-1)
+    reach = np.isfinite(np.take_along_axis(flat, best[..., None], -1)[..., 0])
+    qw = np.take_along_axis(q.reshape(na, nb, ng * S, -1), best[..., None, None], 2)[:, :, 0]
+    qw[~reach] = np.nan
+    bw = np.where(reach, np.take_along_axis(br.reshape(na, nb, ng * S), best[..., None], -1)[..., 0], -1)
+    gw = np.where(reach, gam[best // S], np.nan)
+    defl = None
+    if wrench is not None:
+        defl = np.where(reach, np.take_along_axis(flat, best[..., None], -1)[..., 0], np.nan)
+    return ZoneResult(p, alpha, beta, reach, qw, bw, gw, defl, objective, thesis_zone(robot, p, alpha, beta))
