@@ -16,6 +16,8 @@ from .identification import (Measurements, design_experiment, identify, read_mea
                              simulate_measurements, thesis_grid, thesis_postures, write_measurements)
 from .dexterity import ZoneResult, dexterous_zone, thesis_zone
 from .workspace import CapabilityMap, WorkspaceCloud, capability_map, workspace_cloud
+from .scenario import Scenario, load_scenario
+from .planning.posture import Hole, PostureResult, plan_posture, plan_postures
 from .singularity import SingularityLimits, SingularityMargins, singularity_margins
 
 __version__ = "0.1.0"
@@ -28,4 +30,5 @@ __all__ = [
     "design_experiment", "identify", "read_measurements", "simulate_measurements", "thesis_grid",
     "thesis_postures", "write_measurements", "ZoneResult", "dexterous_zone", "thesis_zone",
     "CapabilityMap", "WorkspaceCloud", "capability_map", "workspace_cloud",
+    "Scenario", "load_scenario", "Hole", "PostureResult", "plan_posture", "plan_postures",
 ]

@@ -8,7 +8,6 @@ listed poses) and ``"identification"`` (see :mod:`stiffpose.identification`).
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -16,53 +15,10 @@ import numpy as np
 from .errors import InputError
 from .frames import abg_to_matrix, pose_error, rpy_to_matrix, transform
 from .robot import Robot, data_root, load_robot
+from .tomlio import numbers, read_toml, resolve
 from .units import factor
 
 KINDS = ("kinematics", "identification", "zone", "workspace")
-
-
-def read_toml(path) -> dict:
-    """Parse a TOML file; errors name the file and, for syntax errors, the line."""
-    p = Path(path)
-    try:
-        text = p.read_text()
-    except FileNotFoundError:
-        raise InputError(f"{p}: file not found") from None
-    except IsADirectoryError:
-        raise InputError(f"{p}: is a directory, expected a TOML file") from None
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{p}: TOML syntax error: {exc}") from None
-
-
-def resolve(base: Path, rel: str) -> Path:
-    """A path from a problem file: absolute, relative to the file, or bundled."""
-    p = Path(rel)
-    if p.is_absolute():
-        return p
-    cand = (Path(base).parent / p)
-    if cand.exists():
-        return cand
-    bundled = data_root() / Path(*[part for part in p.parts if part != ".."])
-    return bundled if bundled.exists() else cand
-
-
-def numbers(d: dict, key: str, where: str, n: int | None = None, default=None) -> np.ndarray:
-    """A list of finite numbers from a TOML table, validated."""
-    if key not in d:
-        if default is not None:
-            return np.asarray(default, float)
-        raise InputError(f"{where}: missing field '{key}'")
-    v = d[key]
-    if not isinstance(v, list) or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
-        raise InputError(f"{where}.{key}: expected a list of numbers, got {v!r}")
-    if n is not None and len(v) != n:
-        raise InputError(f"{where}.{key}: expected {n} numbers, got {len(v)}")
-    a = np.asarray(v, float)
-    if not np.all(np.isfinite(a)):
-        raise InputError(f"{where}.{key}: expected finite numbers, got {v!r}")
-    return a
 
 
 def load_problem(path) -> dict:

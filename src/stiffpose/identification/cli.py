@@ -8,7 +8,7 @@ import numpy as np
 from rich.table import Table
 
 from ..errors import InputError
-from ..problem import numbers
+from ..tomlio import numbers
 from .estimators import METHODS, identify
 from .simulate import simulate_measurements, thesis_postures
 

@@ -1,0 +1,324 @@
+"""Collision and clearance with python-fcl on trimesh meshes.
+
+Bodies: the robot's link meshes placed by FK (base_link, link_1 … link_6),
+the tool geometry on tool0 (counted with link_6), and the cell's obstacles.
+
+* clearance: the minimum distance between the *moving* bodies (link_2 …
+  link_6 and the tool) and the obstacles; it must be ≥ the cell's clearance;
+* self-collision: bodies two or more apart in the chain base_link, link_1 …
+  link_6 must not touch.
+
+Three levels, each conservative, so the answer is that of the exact meshes:
+
+1. spheres covering each body's convex hull slab by slab (numpy, batched over
+   candidate postures) give a lower bound on every pair distance; a pair whose
+   bound clears the threshold needs nothing more;
+2. the convex hull (FCL GJK, a few µs) is a lower bound too;
+3. only a pair whose hull distance is below the threshold is settled with the
+   exact meshes (FCL BVH, ~100 µs).
+
+No proxy ever declares a contact that the exact meshes would not have; the
+exact meshes verify every returned answer (:meth:`CollisionScene.report`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+#: spheres per body for the batched broad phase
+SLABS = 4
+#: bodies with chain index difference below this are not checked against each other
+ADJACENT = 2
+
+
+@lru_cache(maxsize=64)
+def _load_mesh(path: str):
+    import trimesh
+    m = trimesh.load(path, force="mesh")
+    if m.is_empty or len(m.faces) == 0:
+        from .errors import InputError
+        raise InputError(f"{path}: mesh has no triangles")
+    return m
+
+
+def _cover_spheres(hull, k: int = SLABS):
+    """k spheres whose union contains the convex mesh ``hull`` (slabs along its principal axis)."""
+    v = np.asarray(hull.vertices)
+    c0 = v.mean(0)
+    _, _, Vt = np.linalg.svd(v - c0, full_matrices=False)
+    ax = Vt[0]
+    t = (v - c0) @ ax
+    lo, hi = t.min(), t.max()
+    edges = np.asarray(hull.edges_unique)
+    a, b = v[edges[:, 0]], v[edges[:, 1]]
+    ta, tb = t[edges[:, 0]], t[edges[:, 1]]
+    cuts = np.linspace(lo, hi, k + 1)
+    centres, radii = [], []
+    for i in range(k):
+        s0, s1 = cuts[i], cuts[i + 1]
+        pts = [v[(t >= s0 - 1e-12) & (t <= s1 + 1e-12)]]
+        for s in (s0, s1):                       # hull edges crossing the slab planes
+            cross = (ta - s) * (tb - s) < 0
+            if cross.any():
+                u = ((s - ta[cross]) / (tb[cross] - ta[cross]))[:, None]
+                pts.append(a[cross] + u * (b[cross] - a[cross]))
+        P = np.concatenate(pts)
+        if len(P) == 0:
+            continue
+        c = 0.5 * (P.min(0) + P.max(0))
+        centres.append(c)
+        radii.append(np.linalg.norm(P - c, axis=1).max() * (1 + 1e-9) + 1e-9)
+    return np.array(centres), np.array(radii)
+
+
+def _box_spheres(size, k: int = SLABS):
+    """k spheres covering a box centred at the origin, sliced along its longest side."""
+    size = np.asarray(size, float)
+    ax = int(np.argmax(size))
+    L = size[ax]
+    cs = (np.arange(k) + 0.5) / k * L - L / 2
+    half = size / 2
+    half_slab = half.copy()
+    half_slab[ax] = L / (2 * k)
+    centres = np.zeros((k, 3))
+    centres[:, ax] = cs
+    return centres, np.full(k, np.linalg.norm(half_slab) * (1 + 1e-9))
+
+
+@dataclass(eq=False)
+class Body:
+    """One rigid body: FCL objects (hull and exact), covering spheres, placement.
+
+    ``link`` is the chain index (0 base … 6 link_6, the tool counts as 6, −1
+    for a static obstacle); ``mesh_index`` which of the robot's meshes places it
+    (or −1: the tool on tool0, or a static body); ``T_local`` the geometry in that
+    frame.
+    """
+
+    name: str
+    link: int
+    mesh_index: int
+    T_local: np.ndarray
+    hull: object
+    exact: object
+    centres: np.ndarray
+    radii: np.ndarray
+    box_half: np.ndarray | None = None
+
+
+def _fcl_mesh(m):
+    import fcl
+    bvh = fcl.BVHModel()
+    bvh.beginModel(len(m.vertices), len(m.faces))
+    bvh.addSubModel(np.asarray(m.vertices, float), np.asarray(m.faces, np.int64))
+    bvh.endModel()
+    return bvh
+
+
+def _fcl_convex(h):
+    import fcl
+    faces = np.hstack([np.full((len(h.faces), 1), 3), h.faces]).ravel()
+    return fcl.Convex(np.asarray(h.vertices, float), len(h.faces), faces)
+
+
+def make_body(name, link, mesh_index, T_local, size=None, mesh: Path | None = None) -> Body:
+    import fcl
+    if size is not None:
+        box = fcl.Box(*map(float, size))
+        c, r = _box_spheres(size)
+        return Body(name, link, mesh_index, np.asarray(T_local, float), box, box, c, r, np.asarray(size) / 2)
+    m = _load_mesh(str(mesh))
+    h = m.convex_hull
+    c, r = _cover_spheres(h)
+    return Body(name, link, mesh_index, np.asarray(T_local, float), _fcl_convex(h), _fcl_mesh(m), c, r)
+
+
+def _transform(T):
+    import fcl
+    return fcl.Transform(np.ascontiguousarray(T[:3, :3]), np.ascontiguousarray(T[:3, 3]))
+
+
+@dataclass
+class ClearanceReport:
+    """Exact collision figures of one posture.
+
+    clearance : min distance [m] moving bodies ↔ obstacles (inf without obstacles),
+    closest : (body, obstacle) names of that pair; self_distance : min distance
+    between non-adjacent robot bodies [m]; self_pair : their names; ok : both
+    constraints satisfied.
+    """
+
+    clearance: float
+    closest: tuple
+    self_distance: float
+    self_pair: tuple
+    ok: bool
+
+    def to_dict(self) -> dict:
+        return {"clearance_m": self.clearance, "closest": list(self.closest),
+                "self_distance_m": self.self_distance, "self_pair": list(self.self_pair), "ok": self.ok}
+
+
+class CollisionScene:
+    """Robot + tool + obstacles, with batched conservative filtering and exact checks."""
+
+    def __init__(self, robot, tool=(), obstacles=(), clearance: float = 0.01):
+        self.robot = robot
+        self.clearance = float(clearance)
+        self.bodies: list[Body] = []
+        for i, m in enumerate(robot.meshes):
+            self.bodies.append(make_body(m.link, m.body, i, np.eye(4), mesh=m.path))
+        for g in tool:
+            self.bodies.append(make_body(g.name, robot.n, -1, g.T, g.size, g.mesh))
+        self.static = [make_body(g.name, -1, -1, g.T, g.size, g.mesh) for g in obstacles]
+        self._static_obj = []
+        import fcl
+        for b in self.static:
+            self._static_obj.append(fcl.CollisionObject(b.exact, _transform(b.T_local)))
+        self._static_hull = [fcl.CollisionObject(b.hull, _transform(b.T_local)) for b in self.static]
+        moving = [i for i, b in enumerate(self.bodies) if b.link >= 2]
+        self.obstacle_pairs = [(i, j) for i in moving for j in range(len(self.static))]
+        self.self_pairs = [(i, j) for i in range(len(self.bodies)) for j in range(i + 1, len(self.bodies))
+                           if abs(self.bodies[i].link - self.bodies[j].link) >= ADJACENT]
+        # static sphere centres in world
+        self._sc = [b.T_local[:3, :3] @ b.centres.T + b.T_local[:3, 3:4] for b in self.static]
+
+    # ------------------------------------------------------------------ poses
+    def body_poses(self, q) -> np.ndarray:
+        """World poses of every robot/tool body, ``(..., 6) -> (..., B, 4, 4)``."""
+        q = np.asarray(q, float)
+        if not hasattr(self, "_place"):
+            r = self.robot
+            T_tool0 = r.chain.F[-1] @ r.T_last_flange
+            self._frame_of = np.array([r.meshes[b.mesh_index].body if b.mesh_index >= 0 else r.n
+                                       for b in self.bodies])
+            self._place = np.stack([(r.meshes[b.mesh_index].T_body_mesh if b.mesh_index >= 0 else T_tool0)
+                                    @ b.T_local for b in self.bodies])
+        F = self.robot.body_frames(q)                                      # (..., n + 1, 4, 4)
+        return F[..., self._frame_of, :, :] @ self._place
+
+    # ------------------------------------------------------------------ broad phase
+    def _prepare_bounds(self):
+        """Stacked sphere data for the vectorised bounds (built once)."""
+        ks = [len(b.radii) for b in self.bodies]
+        self._seg = np.concatenate([[0], np.cumsum(ks)[:-1]])
+        self._owner = np.repeat(np.arange(len(self.bodies)), ks)
+        self._loc = np.concatenate([b.centres for b in self.bodies])           # (K, 3) local
+        self._rad = np.concatenate([b.radii for b in self.bodies])             # (K,)
+        boxes = [j for j, s in enumerate(self.static) if s.box_half is not None]
+        self._boxes = boxes
+        self._box_R = np.stack([self.static[j].T_local[:3, :3] for j in boxes]) if boxes else np.zeros((0, 3, 3))
+        self._box_t = np.stack([self.static[j].T_local[:3, 3] for j in boxes]) if boxes else np.zeros((0, 3))
+        self._box_h = np.stack([self.static[j].box_half for j in boxes]) if boxes else np.zeros((0, 3))
+        self._pair_o = np.array(self.obstacle_pairs, dtype=int).reshape(-1, 2)
+        ia, ib, seg = [], [], []
+        for i, j in self.self_pairs:
+            a = self._seg[i] + np.arange(len(self.bodies[i].radii))
+            b = self._seg[j] + np.arange(len(self.bodies[j].radii))
+            seg.append(len(ia))
+            A, Bm = np.meshgrid(a, b, indexing="ij")
+            ia.extend(A.ravel())
+            ib.extend(Bm.ravel())
+        self._sa, self._sb = np.array(ia, int), np.array(ib, int)
+        self._sseg = np.array(seg, int)
+
+    def lower_bounds(self, q) -> tuple[np.ndarray, np.ndarray]:
+        """Sphere lower bounds on every pair distance for postures ``q (N, 6)``.
+
+        Returns ``(obstacle (N, P_o), self (N, P_s))`` [m]; the true distance of a
+        pair is never below its bound.
+        """
+        if not hasattr(self, "_seg"):
+            self._prepare_bounds()
+        P = self.body_poses(q)                                           # (N, B, 4, 4)
+        N, B = P.shape[:2]
+        Po = P[:, self._owner]                                           # (N, K, 4, 4)
+        C = np.einsum("nkab,kb->nka", Po[..., :3, :3], self._loc) + Po[..., :3, 3]
+        # every sphere against every static body → per (body, static) minimum
+        S = len(self.static)
+        d_sph = np.full((N, len(self._rad), S), np.inf)
+        if self._boxes:
+            loc = np.einsum("nkjc,jcd->nkjd", C[:, :, None, :] - self._box_t[None, None], self._box_R)
+            d = np.linalg.norm(np.maximum(np.abs(loc) - self._box_h[None, None], 0.0), axis=-1)
+            d_sph[:, :, self._boxes] = d - self._rad[None, :, None]
+        for j, s in enumerate(self.static):
+            if s.box_half is None:
+                dc = np.linalg.norm(C[:, :, None, :] - self._sc[j].T[None, None], axis=-1)
+                d_sph[:, :, j] = (dc - s.radii[None, None, :]).min(axis=2) - self._rad[None, :]
+        per_body = np.minimum.reduceat(d_sph, self._seg, axis=1)           # (N, B, S)
+        lb_o = per_body[:, self._pair_o[:, 0], self._pair_o[:, 1]] if len(self._pair_o) else np.zeros((N, 0))
+        # self pairs: sphere–sphere distances of the listed pairs, reduced per pair
+        if len(self._sa):
+            dc = np.linalg.norm(C[:, self._sa] - C[:, self._sb], axis=-1) - self._rad[self._sa] - self._rad[self._sb]
+            lb_s = np.minimum.reduceat(dc, self._sseg, axis=1)
+        else:
+            lb_s = np.zeros((N, 0))
+        return lb_o, lb_s
+
+    # ------------------------------------------------------------------ narrow phase
+    def _objects(self, poses, kind: str):
+        import fcl
+        return [fcl.CollisionObject(getattr(b, kind), _transform(poses[i])) for i, b in enumerate(self.bodies)]
+
+    @staticmethod
+    def _dist(o1, o2) -> float:
+        import fcl
+        d = fcl.distance(o1, o2, fcl.DistanceRequest(), fcl.DistanceResult())
+        return max(float(d), 0.0) if d >= 0 else 0.0
+
+    def _in_part(self, i: int, j: int, static: bool, part: str) -> bool:
+        if part == "all":
+            return True
+        last = self.robot.n
+        touches = self.bodies[i].link == last or (not static and self.bodies[j].link == last)
+        return touches if part == "wrist" else not touches
+
+    def feasible(self, q, lb=None, part: str = "all") -> bool:
+        """Exact answer to "does posture ``q (6,)`` keep the clearance and not self-collide?".
+
+        ``lb`` (its two rows of :meth:`lower_bounds`) skips pairs the spheres
+        already clear; hull distances skip most of the rest.  ``part`` limits
+        the check to the pairs without the last body group (``"arm"``: link_6
+        and the tool do not take part) or with it (``"wrist"``) — turning J6
+        moves only the latter.
+        """
+        if lb is None:
+            lo, ls = self.lower_bounds(np.asarray(q, float)[None])
+            lb = (lo[0], ls[0])
+        poses = self.body_poses(q)
+        hull, exact = None, None
+        for pairs, bounds, static in ((self.obstacle_pairs, lb[0], True), (self.self_pairs, lb[1], False)):
+            passes = (lambda d: d >= self.clearance) if static else (lambda d: d > 0.0)
+            for k, (i, j) in enumerate(pairs):
+                if passes(bounds[k]) or not self._in_part(i, j, static, part):
+                    continue
+                if hull is None:
+                    hull = self._objects(poses, "hull")
+                if passes(self._dist(hull[i], self._static_hull[j] if static else hull[j])):
+                    continue
+                if exact is None:
+                    exact = self._objects(poses, "exact")
+                if not passes(self._dist(exact[i], self._static_obj[j] if static else exact[j])):
+                    return False
+        return True
+
+    def report(self, q) -> ClearanceReport:
+        """Exact clearance and self-distance of posture ``q (6,)`` (every pair on the exact meshes)."""
+        poses = self.body_poses(q)
+        ex = self._objects(poses, "exact")
+        best, pair = np.inf, ("", "")
+        for i, j in self.obstacle_pairs:
+            d = self._dist(ex[i], self._static_obj[j])
+            if d < best:
+                best, pair = d, (self.bodies[i].name, self.static[j].name)
+        sbest, spair = np.inf, ("", "")
+        for i, j in self.self_pairs:
+            d = self._dist(ex[i], ex[j])
+            if d < sbest:
+                sbest, spair = d, (self.bodies[i].name, self.bodies[j].name)
+        return ClearanceReport(float(best), pair, float(sbest), spair,
+                               bool(best >= self.clearance and sbest > 0.0))

@@ -1,0 +1,1 @@
+"""Planners: drilling posture and worktable placement."""

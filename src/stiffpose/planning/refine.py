@@ -1,0 +1,108 @@
+"""Local refinement of a drilling posture with CasADi / IPOPT.
+
+Decision variables: the joint vector q.  The NLP is built once per robot and
+objective and re-solved with new parameters::
+
+    min   f(q)              predicted deflection² under w = [−F d(q), −M d(q)]
+    s.t.  p_tcp(q) = p      the hole point
+          d(q)·n ≥ cos t    the tool axis d(q) inside the tilt cone (n, t)
+          lower ≤ q ≤ upper (tightened to stay in the branch's wrist sign)
+          singularity margins (wrist |sin q5|, shoulder distance, elbow angle)
+
+Collision is not in the NLP (not smooth); every refined posture is verified
+exactly afterwards and dropped if it fails.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+_CACHE: dict = {}
+
+
+def _chain_expr(robot, q):
+    """Symbolic TCP position, tool axis, Jacobian and joint points of the canonical chain."""
+    import casadi as ca
+    ch = robot.chain
+    T = ca.DM(ch.T_base)
+    zs, ps = [], []
+    for i in range(ch.n):
+        th = ch.sign[i] * q[i] + ch.offset[i]
+        zs.append(T[:3, 2] * ch.sign[i])
+        ps.append(T[:3, 3])
+        c, s = ca.cos(th), ca.sin(th)
+        Rz = ca.vertcat(ca.horzcat(c, -s, 0, 0), ca.horzcat(s, c, 0, 0),
+                        ca.horzcat(0, 0, 1, 0), ca.horzcat(0, 0, 0, 1))
+        F = ch.F[i] @ ch.T_tip if i == ch.n - 1 else ch.F[i]
+        T = T @ Rz @ ca.DM(F)
+    p = T[:3, 3]
+    cols = [ca.vertcat(ca.cross(z, p - pi), z) for z, pi in zip(zs, ps)]
+    J = ca.horzcat(*cols)
+    return p, T[:3, 2], J, ps
+
+
+def _build(robot, objective: str):
+    import casadi as ca
+    ch = robot.chain
+    key = (ch.T_base.tobytes(), ch.F.tobytes(), ch.sign.tobytes(), ch.offset.tobytes(), ch.T_tip.tobytes(),
+           robot.require_stiffness().tobytes(), objective)
+    if key in _CACHE:
+        return _CACHE[key]
+    q = ca.SX.sym("q", robot.n)
+    par = ca.SX.sym("par", 3 + 3 + 1 + 2)           # p, n, cos_tilt, F, M
+    p_t, n, ct, F, M = par[0:3], par[3:6], par[6], par[7], par[8]
+    p, d, J, ps = _chain_expr(robot, q)
+    k = robot.require_stiffness()
+    w = ca.vertcat(-F * d, -M * d)
+    tau = J.T @ w
+    dt = J @ (tau / ca.DM(k))
+    dp = dt[:3]
+    if objective == "norm":
+        f = ca.sumsqr(dp)
+    elif objective == "lateral":
+        f = ca.sumsqr(dp - ca.dot(dp, d) * d)
+    else:  # worst_case: F² · λ_max(C_tt) has no smooth closed form; use the Frobenius norm² as
+        # a smooth upper bound for the refinement (the verified answer reports the true value)
+        Jt = J[:3, :]
+        Ctt = (Jt / ca.repmat(ca.DM(k).T, 3, 1)) @ Jt.T
+        f = F * F * ca.sumsqr(Ctt)
+    wc, j1, j2, j3 = ps[4], ps[0], ps[1], ps[2]
+    z1 = ca.DM(robot.chain.T_base[:3, 2])
+    dwc = wc - j1
+    h = dwc - ca.dot(dwc, z1) * z1
+    u, v = j2 - j3, wc - j3
+    cos_elbow = ca.dot(u, v) / (ca.norm_2(u) * ca.norm_2(v))
+    g = ca.vertcat(p - p_t, ca.dot(d, n) - ct, ca.sumsqr(h), cos_elbow, ca.sin(q[4]) ** 2)
+    scale = 1e12                                      # deflections are µm: scale f to O(1)
+    nlp = {"x": q, "p": par, "f": f * scale, "g": g}
+    opts = {"ipopt.print_level": 0, "print_time": 0, "ipopt.sb": "yes", "ipopt.max_iter": 200,
+            "ipopt.tol": 1e-12, "ipopt.constr_viol_tol": 1e-11, "ipopt.acceptable_tol": 1e-9}
+    solver = ca.nlpsol("posture", "ipopt", nlp, opts)
+    _CACHE[key] = solver
+    return solver
+
+
+def refine(robot, q0, point, axis, cos_tilt, thrust, torque, objective, limits):
+    """IPOPT from ``q0``; returns ``(q, status)`` (q None if the solver did not succeed)."""
+    solver = _build(robot, objective)
+    lo, hi = robot.lower.copy(), robot.upper.copy()
+    s5 = np.sin(np.deg2rad(limits.wrist_deg))
+    # stay on the start's side of q5 = 0 / ±π (the wrist flip); other joints inside the limits
+    q5 = float(q0[4])
+    k = np.floor(q5 / np.pi)
+    lo[4] = max(lo[4], k * np.pi)
+    hi[4] = min(hi[4], (k + 1) * np.pi)
+    ce = np.cos(np.deg2rad(limits.elbow_deg))
+    par = np.concatenate([point, axis, [cos_tilt, thrust, torque]])
+    eps = 1e-9        # IPOPT may violate inequalities by ~1e-11: aim strictly inside them
+    lbg = np.concatenate([np.zeros(3), [eps], [limits.shoulder_m ** 2 + eps], [-ce + eps], [s5 ** 2 + eps]])
+    ubg = np.concatenate([np.zeros(3), [np.inf], [np.inf], [ce - eps], [np.inf]])
+    try:
+        sol = solver(x0=q0, p=par, lbx=lo, ubx=hi, lbg=lbg, ubg=ubg)
+    except RuntimeError as exc:  # pragma: no cover - IPOPT crash
+        return None, f"ipopt error: {exc}"
+    st = solver.stats()
+    status = st.get("return_status", "")
+    if not st.get("success", False):
+        return None, status
+    return np.asarray(sol["x"]).ravel(), status
