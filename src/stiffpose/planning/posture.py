@@ -53,7 +53,7 @@ class Hole:
     (default 250 N) and torque [N·m]: the load on the tool is
     ``[−thrust·n, −torque·n]``; name : for reports.
 
-    >>> Hole([0.8, 0.0, 0.56], [0, 0, -1], thrust=300.0).wrench([0, 0, -1.0]).tolist()
+    >>> (Hole([0.8, 0.0, 0.56], [0, 0, -1], thrust=300.0).wrench([0, 0, -1.0]) + 0.0).tolist()
     [0.0, 0.0, 300.0, 0.0, 0.0, 0.0]
     """
 
