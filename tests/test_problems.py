@@ -49,3 +49,15 @@ def test_workspace_problem_states_its_outcome():
     assert 0.25 < c.singular.mean() < 0.4
     j2 = np.stack([0.15 * np.cos(c.q[:, 0]), 0.15 * np.sin(c.q[:, 0]), np.full(len(c.q), 0.45)], 1)
     assert np.linalg.norm(c.points - j2, axis=1).max() <= 1.42 + 0.1
+
+
+def test_drill_posture_problem_states_its_outcome():
+    scene, holes, opts = pb.load_posture_problem(pb.load_problem(ROOT / "problems/drill_posture.toml"))
+    rs = sp.plan_postures(scene, holes, **opts)
+    assert len(rs) == 12 and all(r.status == "optimal" for r in rs)
+    for r in rs:
+        assert r.clearance >= 0.01
+        for b in ("fixed_gamma", "coarse_20deg"):
+            assert r.objective <= r.baselines[b] * (1 + 1e-9)
+    top = [r for r in rs if r.hole.name.startswith("P")]
+    assert all(r.branch_name.startswith("front/up") for r in top)

@@ -18,6 +18,8 @@ from .dexterity import ZoneResult, dexterous_zone, thesis_zone
 from .workspace import CapabilityMap, WorkspaceCloud, capability_map, workspace_cloud
 from .scenario import Scenario, load_scenario
 from .planning.posture import Hole, PostureResult, plan_posture, plan_postures
+from .planning import holes as _holes  # noqa: F401  (sp.planning.holes.read_holes)
+from .planning.holes import read_holes
 from .singularity import SingularityLimits, SingularityMargins, singularity_margins
 
 __version__ = "0.1.0"
@@ -30,5 +32,5 @@ __all__ = [
     "design_experiment", "identify", "read_measurements", "simulate_measurements", "thesis_grid",
     "thesis_postures", "write_measurements", "ZoneResult", "dexterous_zone", "thesis_zone",
     "CapabilityMap", "WorkspaceCloud", "capability_map", "workspace_cloud",
-    "Scenario", "load_scenario", "Hole", "PostureResult", "plan_posture", "plan_postures",
+    "Scenario", "load_scenario", "Hole", "PostureResult", "plan_posture", "plan_postures", "read_holes",
 ]

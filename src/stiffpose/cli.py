@@ -23,7 +23,7 @@ from .kinematics import BRANCH_NAMES
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="Posture planning for stiff robot drilling (VJM stiffness model).")
-out = Console(markup=False)
+out = Console(markup=False, width=None if sys.stdout.isatty() else 150)
 err = Console(stderr=True)
 
 JSON = typer.Option(False, "--json", help="Print one JSON object on stdout instead of tables.")
@@ -163,7 +163,10 @@ def ik(xyz: str = typer.Argument(..., help="TCP position x,y,z in world [m]."),
 @guarded
 def solve(problem: Path = typer.Argument(..., help="A problem file, problems/<name>.toml."),
           json: bool = JSON, out_dir: Optional[Path] = OUT):
-    """Run any problem file (kind = kinematics | identification | zone | workspace)."""
+    """Run any problem file (kind = posture | kinematics | identification | zone | workspace).
+
+    Posture problems write result.json and postures.png to --out (default out/<problem name>/).
+    """
     from . import problem as pb
     doc = pb.load_problem(problem)
     if doc["kind"] == "kinematics":
@@ -206,6 +209,12 @@ def solve(problem: Path = typer.Argument(..., help="A problem file, problems/<na
                           f"{b['deflection_m'] * 1e6:.2f}" if b else "–",
                           f"{b['alpha_deg']:.0f}, {b['beta_deg']:.0f}" if b else "–")
             out.print(t)
+    elif doc["kind"] == "posture":
+        from .planning.posture import plan_postures
+        scene, holes, opts = pb.load_posture_problem(doc)
+        results = plan_postures(scene, holes, progress=not json, **opts)
+        outd = out_dir if out_dir is not None else Path("out") / Path(problem).stem
+        _posture_output(results, json, outd, f"{Path(problem).name}: {scene.name}", figure=True)
     elif doc["kind"] == "workspace":
         res = pb.solve_workspace(doc)
         cloud = res.pop("cloud")
@@ -329,6 +338,65 @@ def zone(point: str = typer.Option(..., help="Point x,y,z in world [m]."), robot
     if not z.reachable.any():
         raise InfeasibleError(f"point {p.tolist()}: no tool direction is reachable within the joint "
                               f"limits and singularity margins")
+
+
+def _posture_table(results, title: str) -> Table:
+    t = Table(title=title)
+    for c, j in (("hole", "left"), ("status", "left"), ("branch", "left"), ("γ [deg]", "right"),
+                 ("q [deg]", "left"), ("deflection [µm]", "right"), ("vs fixed γ", "right"),
+                 ("vs 20° search", "right"), ("clearance [mm]", "right")):
+        t.add_column(c, justify=j)
+
+    def pct(g):
+        return "–" if g is None else f"{100 * g + 0.0:+.1f} %" if abs(g) >= 5e-4 else "0.0 %"
+
+    for r in results:
+        if r.status != "optimal":
+            t.add_row(r.hole.name, "infeasible", r.reason, "", "", "", "", "", "")
+            continue
+        t.add_row(r.hole.name, "optimal", r.branch_name, f"{np.rad2deg(r.gamma) + 0.0:.1f}",
+                  " ".join(f"{v:.0f}" for v in np.rad2deg(r.q) + 0.0), f"{r.objective * 1e6:.2f}",
+                  pct(r.gain("fixed_gamma")), pct(r.gain("coarse_20deg")), f"{r.clearance * 1e3:.1f}")
+    t.caption = "vs …: reduction of the predicted deflection against that baseline"
+    return t
+
+
+def _posture_output(results, as_json, out_dir, title, figure: bool):
+    res = {"kind": "posture", "holes": [r.to_dict() for r in results],
+           "status": "ok" if all(r.status == "optimal" for r in results) else "infeasible"}
+    if out_dir is not None and figure:
+        from .plots import plot_postures
+        res["figure"] = plot_postures(results, Path(out_dir) / "postures.png", title=title)
+    _emit(res, as_json, out_dir)
+    if not as_json:
+        out.print(_posture_table(results, title))
+        if out_dir is not None:
+            out.print(f"wrote {Path(out_dir) / 'result.json'}" + (f" and {res['figure']}" if figure else ""))
+    bad = [f"{r.hole.name or 'hole'}: {r.reason}" for r in results if r.status != "optimal"]
+    if bad:
+        raise InfeasibleError("no feasible posture for " + "; ".join(bad))
+
+
+@app.command()
+@guarded
+def posture(hole: str = typer.Option(..., help="Hole point x,y,z in world [m]."),
+            scenario: Optional[Path] = typer.Option(None, help="Cell file (default: the bundled drilling cell)."),
+            axis: Optional[str] = typer.Option(None, help="Drilling axis nx,ny,nz (into the material); "
+                                                          "omit to let the planner choose."),
+            thrust: float = typer.Option(250.0, help="Thrust [N]."),
+            torque: float = typer.Option(0.0, help="Drilling torque [N·m]."),
+            objective: str = typer.Option("norm", help="norm | lateral | worst_case"),
+            tilt: float = typer.Option(0.0, help="Tilt tolerance cone around the axis [deg]."),
+            json: bool = JSON, out_dir: Optional[Path] = OUT):
+    """Plan the least-deflection drilling posture for one hole."""
+    from .planning.posture import Hole, plan_posture
+    from .robot import data_root
+    from .scenario import load_scenario
+    sc = load_scenario(scenario or data_root() / "scenarios/cells/m10ia_drilling_cell.toml")
+    h = Hole(parse_vec(hole, 3, "--hole"), parse_vec(axis, 3, "--axis") if axis else None,
+             thrust=thrust, torque=torque, name="hole")
+    r = plan_posture(sc, h, objective=objective, tilt_deg=tilt)
+    _posture_output([r], json, out_dir, f"{sc.name}: posture for {h.point.tolist()}", figure=False)
 
 
 def main():  # pragma: no cover - entry point

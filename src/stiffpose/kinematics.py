@@ -585,8 +585,9 @@ def opw_ik_candidates(chain: Chain, opw: OPWParameters, T_opwflange_tip: np.ndar
     """One in-limit representative per OPW branch (no winding expansion): the fast path
     for feasibility searches.
 
-    Returns ``q (..., 8, 6)`` (each joint at its smallest in-limit 2π winding,
-    NaN where none), ``valid (..., 8)``.  Windings change neither FK, the
+    Returns ``q (..., 8, 6)`` (each joint at the in-limit 2π winding nearest
+    to 0, i.e. the least travel from the home pose; NaN where none),
+    ``valid (..., 8)``.  Windings change neither FK, the
     Jacobian nor the singularity measures, so a branch is feasible iff its
     representative is.
     """
@@ -603,10 +604,12 @@ def opw_ik_candidates(chain: Chain, opw: OPWParameters, T_opwflange_tip: np.ndar
         ok = ~np.isnan(th[..., 0])
         ok = _polish(chain, Tc, th, ok, suspect)
         with np.errstate(invalid="ignore"):
-            qmin = th + TWO_PI * np.ceil((lo - 1e-12 - th) / TWO_PI)
-            inl = np.all(qmin <= hi + 1e-12, axis=-1)
+            qn = np.pi - np.mod(np.pi - th, TWO_PI)              # (−π, π]
+            qn = np.where(qn < lo - 1e-12, qn + TWO_PI, qn)
+            qn = np.where(qn > hi + 1e-12, qn - TWO_PI, qn)
+            inl = np.all((qn >= lo - 1e-12) & (qn <= hi + 1e-12), axis=-1)
         ok &= inl
-        q_out[a:a + len(Tc)] = np.where(ok[..., None], np.clip(qmin, lo, hi), np.nan)
+        q_out[a:a + len(Tc)] = np.where(ok[..., None], np.clip(qn, lo, hi), np.nan)
         v_out[a:a + len(Tc)] = ok
     return q_out.reshape(batch + (8, 6)), v_out.reshape(batch + (8,))
 

@@ -85,3 +85,29 @@ def plot_zone(zone, path, title: str = "") -> Path:
     ax.legend(loc="lower right", fontsize=8)
     fig.tight_layout()
     return _save(fig, path)
+
+
+def plot_postures(results, path, title: str = "") -> Path:
+    """Per-hole predicted deflection: planned posture vs the two baselines."""
+    plt = _fig()
+    names = [r.hole.name or f"#{i + 1}" for i, r in enumerate(results)]
+    x = np.arange(len(results))
+
+    def vals(f):
+        return np.array([np.nan if f(r) is None else f(r) * 1e6 for r in results], float)
+
+    fig, ax = plt.subplots(figsize=(max(6, 0.6 * len(results) + 2), 4.2))
+    w = 0.27
+    ax.bar(x - w, vals(lambda r: r.baselines.get("fixed_gamma")), w, label="fixed γ = 0 (dissertation)", color="0.7")
+    ax.bar(x, vals(lambda r: r.baselines.get("coarse_20deg")), w, label="coarse γ, 20° steps", color="0.45")
+    ax.bar(x + w, vals(lambda r: r.objective), w, label="stiffpose", color="tab:blue")
+    bad = [i for i, r in enumerate(results) if r.status != "optimal"]
+    for i in bad:
+        ax.text(i, 0, "infeasible", rotation=90, ha="center", va="bottom", color="tab:red")
+    ax.set_xticks(x, names, rotation=45 if len(results) > 8 else 0)
+    ax.set_ylabel(f"predicted deflection ({results[0].objective_name if results else ''}) [µm]")
+    ax.set_title(title or "drilling postures")
+    ax.legend(fontsize=8)
+    ax.grid(axis="y", alpha=0.3)
+    fig.tight_layout()
+    return _save(fig, path)

@@ -18,7 +18,7 @@ from .robot import Robot, data_root, load_robot
 from .tomlio import numbers, read_toml, resolve
 from .units import factor
 
-KINDS = ("kinematics", "identification", "zone", "workspace")
+KINDS = ("kinematics", "identification", "zone", "workspace", "posture")
 
 
 def load_problem(path) -> dict:
@@ -119,3 +119,43 @@ def solve_workspace(doc: dict) -> dict:
         raise InputError(f"{where}: samples: expected a positive integer, got {n!r}")
     return {"kind": "workspace", "robot": robot.name,
             "cloud": workspace_cloud(robot, n, doc.get("method", "random"), rng=doc.get("seed", 0))}
+
+
+def load_posture_problem(doc: dict):
+    """``kind = "posture"``: ``scenario``, ``objective``, ``tilt_deg``, ``[defaults]``
+    (thrust, torque, axis for holes that do not give them), ``[[holes]]`` and/or
+    ``holes_csv``.  Returns ``(scenario, holes, options)``."""
+    from .planning.holes import hole_from_table, read_holes
+    from .scenario import load_scenario
+    where = str(doc["_path"])
+    sc = doc.get("scenario")
+    if not isinstance(sc, str):
+        raise InputError(f"{where}: scenario: expected the path of a cell file, got {sc!r}")
+    scene = load_scenario(resolve(doc["_path"], sc))
+    lu = factor(doc.get("length_unit", "m"), f"{where}: length_unit")
+    dflt = doc.get("defaults", {})
+    if not isinstance(dflt, dict):
+        raise InputError(f"{where}: [defaults] must be a table")
+    defaults = {}
+    for k in ("thrust", "torque"):
+        if k in dflt:
+            v = dflt[k]
+            if not isinstance(v, (int, float)) or isinstance(v, bool):
+                raise InputError(f"{where}: defaults.{k}: expected a number, got {v!r}")
+            defaults[k] = float(v)
+    if "axis" in dflt:
+        defaults["axis"] = numbers(dflt, "axis", f"{where}: defaults", 3)
+    holes = []
+    tbl = doc.get("holes", [])
+    if not isinstance(tbl, list):
+        raise InputError(f"{where}: holes: expected an array of tables [[holes]]")
+    for i, t in enumerate(tbl):
+        holes.append(hole_from_table(t, f"{where}: holes[{i}]", defaults, lu, name=f"hole {i + 1}"))
+    if "holes_csv" in doc:
+        holes += read_holes(resolve(doc["_path"], str(doc["holes_csv"])), defaults)
+    if not holes:
+        raise InputError(f"{where}: no holes: give [[holes]] tables or holes_csv = \"file.csv\"")
+    opts = {"objective": doc.get("objective", "norm"), "tilt_deg": doc.get("tilt_deg", 0.0)}
+    if not isinstance(opts["tilt_deg"], (int, float)) or isinstance(opts["tilt_deg"], bool):
+        raise InputError(f"{where}: tilt_deg: expected a number, got {opts['tilt_deg']!r}")
+    return scene, holes, opts

@@ -268,6 +268,16 @@ class _Search:
         return None
 
 
+def _order(obj: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Flat candidate order: objective first (ties within 1e-9 relative — e.g. the
+    wrist-flip twins — count as equal), then the least joint travel from q = 0."""
+    finite = np.isfinite(obj)
+    ref = obj[finite].min() if finite.any() else 1.0
+    key = np.where(finite, np.round(obj / max(ref, 1e-300), 9), np.inf)
+    travel = np.where(finite, np.nan_to_num(np.abs(q), nan=1e9).sum(-1), np.inf)
+    return np.lexsort((travel.ravel(), key.ravel()))
+
+
 def _gamma_order(step_deg: float, allowed=None) -> np.ndarray:
     """γ values at ``step_deg``, ordered by |γ| (0, +s, −s, +2s, …)."""
     n = int(round(180.0 / step_deg))
@@ -379,7 +389,7 @@ def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0
         if on_axis:
             # one objective per (direction, branch); γ searched for clearance only
             flat = o[:, 0, :]
-            order = np.argsort(flat, axis=None, kind="stable")
+            order = _order(flat, sr.q[d_sel][:, 0])
             for idx in order:
                 di, s = np.unravel_index(idx, flat.shape)
                 if not np.isfinite(flat[di, s]):
@@ -392,7 +402,7 @@ def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0
         # off-axis TCP: the objective depends on γ; candidates in objective order
         gmask = np.ones(G, bool) if gam_filter is None else np.isin(np.round(sr.gam0, 9), np.round(gam_filter, 9))
         oo = np.where(gmask[None, :, None], o, np.inf)
-        order = np.argsort(oo, axis=None, kind="stable")
+        order = _order(oo, sr.q[d_sel])
         for idx in order:
             di, g, s = np.unravel_index(idx, oo.shape)
             if not np.isfinite(oo[di, g, s]):
