@@ -1,0 +1,185 @@
+"""Posture planner: speed, quality against a dense brute force, and the dissertation study.
+
+    python benchmarks/posture.py [--holes 1000] [--quality 20] [--study --plot docs/figures/posture_gains.png]
+
+Speed: median per hole (one core) on random holes of the bundled cell
+(worktable top, drilled down; fixture face, drilled along +x), and a batch of
+--holes holes. Quality: the planner against an independent brute force —
+0.5° steps of γ, all IK branches and windings, the same constraints (exact
+collision decisions) — on --quality random holes.
+Study (--study): on the dissertation's 125-point grid with its bare flange and
+60 N along the tool axis, the optimal free-axis posture against its
+"non-dexterous" posture (tool down, γ = 0) and against the best of five
+postures sampled in its estimated dexterous zone.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+
+import stiffpose as sp
+from stiffpose.frames import abg_to_matrix, rot_z, transform
+from stiffpose.robot import data_root
+from stiffpose.scenario import bare_scenario
+
+CELL = data_root() / "scenarios/cells/m10ia_drilling_cell.toml"
+
+
+def random_holes(n, rng):
+    holes = []
+    for i in range(n):
+        if rng.random() < 0.75:
+            p = [rng.uniform(0.72, 1.3), rng.uniform(-0.45, 0.1), 0.55]
+            holes.append(sp.Hole(p, [0, 0, -1], thrust=250.0, torque=3.0, name=f"T{i}"))
+        else:
+            p = [0.62, rng.uniform(0.18, 0.42), rng.uniform(0.58, 0.72)]
+            holes.append(sp.Hole(p, [1, 0, 0], thrust=200.0, torque=2.0, name=f"F{i}"))
+    return holes
+
+
+def brute_force(cell, hole, step_deg=0.5):
+    rob, cs = cell.robot, cell.collision()
+    a = hole.axis
+    R0 = abg_to_matrix(0.0, -np.pi / 2, 0.0) if abs(a[2]) > 1 - 1e-12 else \
+        abg_to_matrix(np.arctan2(a[1], a[0]), np.arcsin(a[2]), 0.0)
+    g = np.deg2rad(np.arange(-180, 180, step_deg))
+    sols = rob.ik(transform(R0 @ rot_z(g), np.broadcast_to(hole.point, (len(g), 3))))
+    q = sols.q[sols.valid]
+    q = q[sp.singularity_margins(rob, q).ok(cell.singularity)]
+    if not len(q):
+        return np.inf
+    obj = np.linalg.norm(sp.deflection(rob, q, hole.wrench(a))[:, :3], axis=1)
+    lo, ls = cs.lower_bounds(q)
+    for i in np.argsort(obj):
+        if cs.feasible(q[i], (lo[i], ls[i])):
+            return float(obj[i])
+    return np.inf
+
+
+def speed_and_quality(a):
+    cell = sp.load_scenario(CELL)
+    rng = np.random.default_rng(0)
+    sp.plan_posture(cell, random_holes(1, rng)[0])        # build the collision scene once
+    holes = random_holes(200, rng)
+    ts = []
+    for h in holes:
+        t = time.perf_counter()
+        sp.plan_posture(cell, h)
+        ts.append(time.perf_counter() - t)
+    print(f"per hole (bundled cell, {len(holes)} random holes): median {statistics.median(ts) * 1e3:.1f} ms, "
+          f"90th percentile {np.percentile(ts, 90) * 1e3:.1f} ms")
+    big = random_holes(a.holes, np.random.default_rng(1))
+    t = time.perf_counter()
+    res = sp.plan_postures(cell, big)
+    tb = time.perf_counter() - t
+    feas = sum(r.status == "optimal" for r in res)
+    print(f"batch of {len(big)} holes: {tb:.1f} s ({feas} feasible)")
+    gaps = []
+    qh = random_holes(a.quality, np.random.default_rng(2))
+    t = time.perf_counter()
+    for h in qh:
+        r = sp.plan_posture(cell, h)
+        bf = brute_force(cell, h, 0.5)
+        if r.status != "optimal":
+            assert not np.isfinite(bf), "planner missed a feasible hole"
+            continue
+        gaps.append(r.objective / bf - 1.0)
+    print(f"quality vs brute force (0.5° γ × all branches and windings), {len(gaps)} feasible holes: "
+          f"max gap {100 * max(gaps):+.3f} %, median {100 * np.median(gaps):+.3f} % "
+          f"({time.perf_counter() - t:.0f} s)")
+
+
+def five_postures(robot, p):
+    """The dissertation's five sampled postures: its zone estimate's centre and ± half its half-ranges."""
+    z = sp.thesis_zone(robot, p, np.zeros(1), np.zeros(1))
+    b0 = 0.5 * (z.beta_range[0] + z.beta_range[1])
+    db = 0.25 * (z.beta_range[1] - z.beta_range[0])
+    zb = sp.thesis_zone(robot, p, np.zeros(1), np.array([b0]))
+    a0 = np.arctan2(p[1], p[0])
+    da = 0.5 * np.nan_to_num(zb.alpha_hi[0] - a0)
+    return [(a0, b0), (a0, b0 + db), (a0, b0 - db), (a0 + da, b0), (a0 - da, b0)]
+
+
+def best_at(cell, p, alpha, beta, F):
+    from stiffpose.dexterity import evaluate_directions
+    q, feas, _, obj = evaluate_directions(cell.robot, p, np.array([alpha]), np.array([beta]), np.zeros(1),
+                                          [0, 0, -F, 0, 0, 0], cell.singularity)
+    q, feas, obj = q[0], feas[0], obj[0]
+    cs = cell.collision()
+    for s in np.argsort(obj):
+        if np.isfinite(obj[s]) and cs.feasible(q[s]):
+            return float(obj[s])
+    return np.inf
+
+
+def study(a):
+    robot = sp.load_robot("fanuc_m10ia")
+    cell = bare_scenario(robot)
+    F = 60.0
+    grid = sp.thesis_grid()
+    qn = sp.thesis_postures(robot)
+    rows = []
+    t = time.perf_counter()
+    for p, q0 in zip(grid, qn):
+        d = robot.fk(q0)[:3, 2]
+        nd = float(np.linalg.norm(sp.deflection(robot, q0, np.r_[-F * d, 0, 0, 0])[:3]))
+        nd_ok = bool(sp.singularity_margins(robot, q0).ok())
+        five = min(best_at(cell, p, al, be, F) for al, be in five_postures(robot, p))
+        r = sp.plan_posture(cell, sp.Hole(p, None, thrust=F, torque=0.0))
+        rows.append((np.hypot(p[0], p[1]), p[2], nd, nd_ok, five, r.objective if r.status == "optimal" else np.nan))
+    R = np.array(rows, float)
+    print(f"\nstudy: {len(R)} grid points in {time.perf_counter() - t:.0f} s; deflection under 60 N along the tool axis")
+    g_nd = 1 - R[:, 5] / R[:, 2]
+    g_5 = 1 - R[:, 5] / R[:, 4]
+    print(f"  optimal vs non-dexterous (tool down, γ = 0): median gain {100 * np.nanmedian(g_nd):.0f} %, "
+          f"range {100 * np.nanmin(g_nd):.0f} … {100 * np.nanmax(g_nd):.0f} %; "
+          f"{int((R[:, 3] == 0).sum())} non-dexterous postures violate a singularity margin")
+    print(f"  optimal vs best of the 5 sampled zone postures: median gain {100 * np.nanmedian(g_5[np.isfinite(R[:, 4])]):.0f} %, "
+          f"range {100 * np.nanmin(g_5):.0f} … {100 * np.nanmax(g_5[np.isfinite(R[:, 4])]):.0f} %")
+    for rr in np.unique(np.round(R[:, 0], 2)):
+        m = np.isclose(R[:, 0], rr)
+        print(f"  r = {rr:.1f} m: median µm  non-dexterous {np.median(R[m, 2]) * 1e6:6.2f}  best-of-5 "
+              f"{np.median(R[m, 4][np.isfinite(R[m, 4])]) * 1e6:6.2f}  optimal {np.nanmedian(R[m, 5]) * 1e6:6.2f}")
+    if a.plot:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        fig, ax = plt.subplots(1, 2, figsize=(11, 4))
+        ax[0].hist(100 * g_nd, bins=20, color="tab:blue", alpha=0.8, label="vs non-dexterous (tool down)")
+        ax[0].hist(100 * g_5[np.isfinite(g_5)], bins=20, color="tab:orange", alpha=0.7, label="vs best of 5 zone postures")
+        ax[0].set_xlabel("reduction of predicted deflection [%]")
+        ax[0].set_ylabel("grid points")
+        ax[0].legend(fontsize=8)
+        for lab, col, c in (("non-dexterous", 2, "0.6"), ("best of 5", 4, "tab:orange"), ("optimal", 5, "tab:blue")):
+            ax[1].scatter(R[:, 0] + {2: -0.02, 4: 0, 5: 0.02}[col], R[:, col] * 1e6, s=10, c=c, label=lab)
+        ax[1].set_yscale("log")
+        ax[1].set_xlabel("radius r [m]")
+        ax[1].set_ylabel("‖δp‖ under 60 N [µm]")
+        ax[1].legend(fontsize=8)
+        fig.suptitle("dissertation grid (125 points), bare flange, 60 N along the tool axis")
+        fig.tight_layout()
+        Path(a.plot).parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(a.plot, dpi=110)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--holes", type=int, default=1000)
+    ap.add_argument("--quality", type=int, default=20)
+    ap.add_argument("--study", action="store_true")
+    ap.add_argument("--no-speed", action="store_true")
+    ap.add_argument("--plot", default=None)
+    a = ap.parse_args()
+    if not a.no_speed:
+        speed_and_quality(a)
+    if a.study:
+        study(a)
+
+
+if __name__ == "__main__":
+    main()
