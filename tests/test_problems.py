@@ -61,3 +61,11 @@ def test_drill_posture_problem_states_its_outcome():
             assert r.objective <= r.baselines[b] * (1 + 1e-9)
     top = [r for r in rs if r.hole.name.startswith("P")]
     assert all(r.branch_name.startswith("front/up") for r in top)
+
+
+def test_worktable_placement_problem_states_its_outcome():
+    p = sp.load_problem(ROOT / "problems/worktable_placement.toml")
+    r = sp.place_worktable(p)
+    assert r.status == "optimal" and len(r.holes) == 10
+    assert all(h.status == "optimal" and h.clearance >= 0.01 for h in r.holes)
+    assert r.objective <= r.naive["objective_m"] * (1 + 1e-12)

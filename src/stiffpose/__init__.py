@@ -20,6 +20,7 @@ from .scenario import Scenario, load_scenario
 from .planning.posture import Hole, PostureResult, plan_posture, plan_postures
 from .planning import holes as _holes  # noqa: F401  (sp.planning.holes.read_holes)
 from .planning.holes import read_holes
+from .planning.placement import PlacementProblem, PlacementResult, load_problem, place_worktable
 from .singularity import SingularityLimits, SingularityMargins, singularity_margins
 
 __version__ = "0.1.0"
@@ -33,4 +34,5 @@ __all__ = [
     "thesis_postures", "write_measurements", "ZoneResult", "dexterous_zone", "thesis_zone",
     "CapabilityMap", "WorkspaceCloud", "capability_map", "workspace_cloud",
     "Scenario", "load_scenario", "Hole", "PostureResult", "plan_posture", "plan_postures", "read_holes",
+    "PlacementProblem", "PlacementResult", "load_problem", "place_worktable",
 ]

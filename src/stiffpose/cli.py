@@ -163,9 +163,9 @@ def ik(xyz: str = typer.Argument(..., help="TCP position x,y,z in world [m]."),
 @guarded
 def solve(problem: Path = typer.Argument(..., help="A problem file, problems/<name>.toml."),
           json: bool = JSON, out_dir: Optional[Path] = OUT):
-    """Run any problem file (kind = posture | kinematics | identification | zone | workspace).
+    """Run any problem file (kind = posture | placement | kinematics | identification | zone | workspace).
 
-    Posture problems write result.json and postures.png to --out (default out/<problem name>/).
+    Posture and placement problems write result.json and a figure to --out (default out/<problem name>/).
     """
     from . import problem as pb
     doc = pb.load_problem(problem)
@@ -215,6 +215,10 @@ def solve(problem: Path = typer.Argument(..., help="A problem file, problems/<na
         results = plan_postures(scene, holes, progress=not json, **opts)
         outd = out_dir if out_dir is not None else Path("out") / Path(problem).stem
         _posture_output(results, json, outd, f"{Path(problem).name}: {scene.name}", figure=True)
+    elif doc["kind"] == "placement":
+        from .planning.placement import load_placement
+        outd = out_dir if out_dir is not None else Path("out") / Path(problem).stem
+        _placement_run(load_placement(doc), json, outd, outd / "floor.png", None)
     elif doc["kind"] == "workspace":
         res = pb.solve_workspace(doc)
         cloud = res.pop("cloud")
@@ -397,6 +401,42 @@ def posture(hole: str = typer.Option(..., help="Hole point x,y,z in world [m].")
              thrust=thrust, torque=torque, name="hole")
     r = plan_posture(sc, h, objective=objective, tilt_deg=tilt)
     _posture_output([r], json, out_dir, f"{sc.name}: posture for {h.point.tolist()}", figure=False)
+
+
+def _placement_run(problem_obj, as_json, out_dir, plot, workers):
+    from .planning.placement import place_worktable
+    r = place_worktable(problem_obj, progress=not as_json, workers=workers)
+    res = {"kind": "placement", **r.to_dict()}
+    if plot is not None and r.status == "optimal":
+        from .plots import plot_placement
+        res["plot"] = plot_placement(problem_obj, r, plot, title=f"{problem_obj.name}: worktable placement")
+    _emit(res, as_json, out_dir)
+    if not as_json:
+        if r.status == "optimal":
+            x, y, yaw = r.pose
+            nv = r.naive.get("objective_m")
+            gain = "" if not nv else f" ({100 * (1 - r.objective / nv):.1f} % less than the naive placement)"
+            out.print(f"table centre at x = {x:.3f} m, y = {y:.3f} m, yaw = {np.rad2deg(yaw):.1f}°; "
+                      f"{problem_obj.objective} predicted deflection {r.objective * 1e6:.2f} µm{gain}; "
+                      f"{r.evaluations} placements evaluated")
+            out.print(_posture_table(list(r.holes), f"{problem_obj.name}: hole postures at the chosen placement"))
+    if r.status != "optimal":
+        raise InfeasibleError(f"{problem_obj.source}: {r.reason}")
+
+
+@app.command()
+@guarded
+def place(problem: Path = typer.Argument(..., help="A placement problem file."),
+          plot: Optional[Path] = typer.Option(None, help="Floor heat map to write (PNG)."),
+          workers: Optional[int] = typer.Option(None, help="Worker processes (default: all cores)."),
+          json: bool = JSON, out_dir: Optional[Path] = OUT):
+    """Place the worktable so the whole hole pattern is drilled with the least predicted deflection."""
+    from .planning.placement import load_placement
+    from . import problem as pb
+    doc = pb.load_problem(problem)
+    if doc["kind"] != "placement":
+        raise InputError(f"{problem}: kind: expected 'placement' for stiffpose place, got {doc['kind']!r}")
+    _placement_run(load_placement(doc), json, out_dir, plot, workers)
 
 
 def main():  # pragma: no cover - entry point

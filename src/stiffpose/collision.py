@@ -125,16 +125,26 @@ def _fcl_convex(h):
     return fcl.Convex(np.asarray(h.vertices, float), len(h.faces), faces)
 
 
-def make_body(name, link, mesh_index, T_local, size=None, mesh: Path | None = None) -> Body:
+@lru_cache(maxsize=256)
+def _geometry(size: tuple | None, mesh: str | None):
+    """FCL geometries (hull, exact) and covering spheres of a box or a mesh file, cached per
+    process: FCL geometries are shared by every CollisionObject that uses them."""
     import fcl
     if size is not None:
-        box = fcl.Box(*map(float, size))
+        box = fcl.Box(*size)
         c, r = _box_spheres(size)
-        return Body(name, link, mesh_index, np.asarray(T_local, float), box, box, c, r, np.asarray(size) / 2)
-    m = _load_mesh(str(mesh))
+        return box, box, c, r
+    m = _load_mesh(mesh)
     h = m.convex_hull
     c, r = _cover_spheres(h)
-    return Body(name, link, mesh_index, np.asarray(T_local, float), _fcl_convex(h), _fcl_mesh(m), c, r)
+    return _fcl_convex(h), _fcl_mesh(m), c, r
+
+
+def make_body(name, link, mesh_index, T_local, size=None, mesh: Path | None = None) -> Body:
+    hull, exact, c, r = _geometry(None if size is None else tuple(float(v) for v in size),
+                                  None if mesh is None else str(mesh))
+    half = None if size is None else np.asarray(size, float) / 2
+    return Body(name, link, mesh_index, np.asarray(T_local, float), hull, exact, c, r, half)
 
 
 def _transform(T):

@@ -111,3 +111,60 @@ def plot_postures(results, path, title: str = "") -> Path:
     ax.grid(axis="y", alpha=0.3)
     fig.tight_layout()
     return _save(fig, path)
+
+
+def _rect(ax, x, y, yaw, sx, sy, **kw):
+    c, s = np.cos(yaw), np.sin(yaw)
+    pts = np.array([[-sx / 2, -sy / 2], [sx / 2, -sy / 2], [sx / 2, sy / 2], [-sx / 2, sy / 2], [-sx / 2, -sy / 2]])
+    R = np.array([[c, -s], [s, c]])
+    P = pts @ R.T + [x, y]
+    ax.plot(P[:, 0], P[:, 1], **kw)
+
+
+def plot_placement(problem, result, path, title: str = "") -> Path:
+    """Floor map of the placement objective at the best yaw, the robot, the chosen and the naive table."""
+    plt = _fig()
+    fig, ax = plt.subplots(figsize=(8, 7))
+    m = result.map
+    if m.get("objective") is not None:
+        im = ax.pcolormesh(m["x"], m["y"], (m["objective"] * 1e6).T, shading="nearest", cmap="viridis")
+        fig.colorbar(im, ax=ax, label=f"{problem.objective} predicted hole deflection [µm] "
+                                      f"(table centre here, yaw {np.rad2deg(m['yaw']):.0f}°; blank: infeasible)")
+    th = np.linspace(0, 2 * np.pi, 200)
+    base = [m for m in problem.scenario.robot.meshes if m.body == 0]
+    if base:
+        from scipy.spatial import ConvexHull
+        from .collision import _load_mesh
+        v = np.asarray(_load_mesh(str(base[0].path)).vertices)
+        T = problem.scenario.robot.chain.T_base @ base[0].T_body_mesh
+        xy = (v @ T[:3, :3].T + T[:3, 3])[:, :2]
+        hv = xy[ConvexHull(xy).vertices]
+        ax.fill(hv[:, 0], hv[:, 1], color="0.3", label="robot base")
+    o = problem.scenario.robot.opw
+    if o is not None:
+        reach = o.a1 + o.c2 + np.hypot(o.c3, o.a2)
+        ax.plot(reach * np.cos(th), reach * np.sin(th), "k:", lw=1, label="wrist-centre reach")
+    for s in problem.scenario.obstacles:
+        if s.size is not None and s.T[2, 3] - s.size[2] / 2 > 0.01:
+            yaw = np.arctan2(s.T[1, 0], s.T[0, 0])
+            _rect(ax, s.T[0, 3], s.T[1, 3], yaw, s.size[0], s.size[1], color="tab:red", lw=2)
+    sx, sy = problem.size[:2]
+    if result.naive.get("pose"):
+        nv = result.naive["pose"]
+        _rect(ax, nv["x_m"], nv["y_m"], np.deg2rad(nv["yaw_deg"]), sx, sy, color="w", ls="--", lw=1.5,
+              label="naive table")
+    if result.pose is not None:
+        x, y, yaw = result.pose
+        _rect(ax, x, y, yaw, sx, sy, color="tab:orange", lw=2.5, label="chosen table")
+        W = np.array([h.hole.point for h in result.holes])
+        ax.plot(W[:, 0], W[:, 1], "o", color="tab:orange", ms=4)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_xlim(min(-0.4, problem.x[0] - 0.5), problem.x[1] + 0.5)
+    ax.set_ylim(problem.y[0] - 0.5, problem.y[1] + 0.5)
+    ax.plot(0, 0, "w+", ms=10)
+    ax.legend(loc="lower left", fontsize=8, facecolor="0.85")
+    ax.set_title(title or "worktable placement")
+    fig.tight_layout()
+    return _save(fig, path)

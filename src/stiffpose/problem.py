@@ -18,7 +18,7 @@ from .robot import Robot, data_root, load_robot
 from .tomlio import numbers, read_toml, resolve
 from .units import factor
 
-KINDS = ("kinematics", "identification", "zone", "workspace", "posture")
+KINDS = ("posture", "placement", "kinematics", "identification", "zone", "workspace")
 
 
 def load_problem(path) -> dict:

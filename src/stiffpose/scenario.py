@@ -69,6 +69,15 @@ class Scenario:
     source: str = ""
     name: str = ""
 
+    def __getstate__(self):
+        """Pickle without the cached FCL scene (rebuilt on demand in another process)."""
+        d = dict(self.__dict__)
+        d.pop("_collision", None)
+        return d
+
+    def __setstate__(self, d):
+        self.__dict__.update(d)
+
     def with_obstacles(self, extra) -> "Scenario":
         """The same cell with more obstacles (e.g. a placed worktable)."""
         return replace(self, obstacles=tuple(self.obstacles) + tuple(extra))

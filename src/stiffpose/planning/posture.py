@@ -338,7 +338,7 @@ def _reason(scene, hole, dirs) -> str:
 
 def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0.0,
                  gamma_step_deg: float = GAMMA_STEP, refine: bool = True,
-                 direction_step_deg: float = 10.0) -> PostureResult:
+                 direction_step_deg: float = 10.0, baselines: bool = True) -> PostureResult:
     """Plan the least-deflection drilling posture for one hole.
 
     Parameters
@@ -350,6 +350,7 @@ def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0
     gamma_step_deg : γ step of the clearance search [deg]
     refine : run the CasADi/IPOPT refinement where it can change the objective
     direction_step_deg : (α, β) grid step when the hole has no axis
+    baselines : also compute the two baselines (False for inner loops such as placement)
 
     Examples
     --------
@@ -415,10 +416,13 @@ def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0
     all_d = np.arange(len(dirs))
     best = best_free(all_d)
     ref = np.array([0])      # the exact axis (or straight down) is direction 0
-    base_fixed = best_free(ref, np.zeros(1))
-    base_coarse = best_free(ref, coarse)
-    baselines = {"fixed_gamma": None if base_fixed is None else base_fixed[0],
-                 "coarse_20deg": None if base_coarse is None else base_coarse[0]}
+    if baselines:
+        base_fixed = best_free(ref, np.zeros(1))
+        base_coarse = best_free(ref, coarse)
+        baselines = {"fixed_gamma": None if base_fixed is None else base_fixed[0],
+                     "coarse_20deg": None if base_coarse is None else base_coarse[0]}
+    else:
+        baselines = {}
     n_cand = int(sr.feas.any(axis=1).sum())
     if best is None:
         return PostureResult("infeasible", _reason(scene, hole, dirs), hole, objective, baselines=baselines,

@@ -1,0 +1,336 @@
+"""Worktable placement: where to put the table so a hole pattern is drilled stiffest (method.md §9).
+
+The table is a box standing on the floor (its top at z = size[2]) whose pose
+(x, y, yaw) is chosen; holes are given in the table-top frame (origin at the
+top-surface centre, z up).  A placement is feasible when every hole has a
+feasible posture (:func:`stiffpose.plan_posture`, with the table added to the
+cell's obstacles), the table overlaps neither the robot's base nor a fixed
+obstacle, and the clearance to every moving body is kept (the posture
+planner's constraint).  Its objective is the max (or mean) over holes of the
+per-hole optimum.
+
+Search: deterministic global sampling (scipy.stats.qmc Sobol) over the box of
+(x, y, yaw), then a compass (pattern) search from the best candidates — the
+objective is piecewise smooth with jumps where the best branch changes, so no
+gradient is used.  Every batch of candidates is evaluated through a
+``concurrent.futures.Executor``: a local process pool by default; a Dask
+``Client.get_executor()`` or a Ray executor works unchanged (the work items
+are plain picklable tuples).
+"""
+
+from __future__ import annotations
+
+import os
+from concurrent.futures import Executor, ProcessPoolExecutor
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from ..frames import rot_z, transform
+from ..scenario import Geometry, Scenario, load_scenario
+from ..tomlio import numbers, read_toml, resolve
+from .posture import Hole, PostureResult, plan_posture
+
+
+@dataclass(frozen=True, eq=False)
+class PlacementProblem:
+    """A worktable placement question.
+
+    scenario : the cell (robot, tool, fixed obstacles); size : (3,) table box [m];
+    holes : tuple of Hole in the table-top frame; x, y, yaw : (2,) search ranges
+    [m, m, rad] of the table centre and heading; objective : "max" | "mean";
+    samples : global Sobol samples; refine_starts, refine_steps : compass search;
+    map_steps : floor-map resolution per axis; source : the file.
+    """
+
+    scenario: Scenario
+    size: np.ndarray
+    holes: tuple
+    x: np.ndarray
+    y: np.ndarray
+    yaw: np.ndarray
+    objective: str = "max"
+    samples: int = 64
+    refine_starts: int = 3
+    refine_steps: int = 4
+    map_steps: int = 9
+    posture_objective: str = "norm"
+    source: str = ""
+    name: str = ""
+
+    def table_pose(self, pose) -> np.ndarray:
+        """World transform of the table-top frame for pose (x, y, yaw)."""
+        x, y, yaw = map(float, pose)
+        return transform(rot_z(yaw), [x, y, float(self.size[2])])
+
+    def table_geometry(self, pose, shrink: float = 0.0) -> Geometry:
+        """The table as a box obstacle (centre at half height)."""
+        x, y, yaw = map(float, pose)
+        T = transform(rot_z(yaw), [x, y, float(self.size[2]) / 2])
+        return Geometry("worktable", T, size=np.maximum(self.size - 2 * shrink, 1e-6))
+
+    def world_holes(self, pose) -> list[Hole]:
+        """The holes in world coordinates for a table pose."""
+        T = self.table_pose(pose)
+        out = []
+        for h in self.holes:
+            p = T[:3, :3] @ h.point + T[:3, 3]
+            a = None if h.axis is None else T[:3, :3] @ h.axis
+            out.append(Hole(p, a, thrust=h.thrust, torque=h.torque, name=h.name))
+        return out
+
+
+@dataclass(frozen=True, eq=False)
+class PlacementResult:
+    """The chosen table pose.
+
+    status : "optimal" | "infeasible"; reason; pose : (3,) (x [m], y [m], yaw [rad]);
+    objective [m]; holes : one PostureResult per hole, in order; map : dict with
+    ``x`` (nx,), ``y`` (ny,), ``objective`` (nx, ny) [m] (NaN infeasible) at the best
+    yaw; naive : {"pose", "objective"} of the table centred in front of the robot;
+    evaluations : number of placements evaluated.
+    """
+
+    status: str
+    reason: str
+    pose: np.ndarray | None
+    objective: float | None
+    holes: tuple
+    map: dict
+    naive: dict
+    evaluations: int
+    history: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
+
+    def to_dict(self) -> dict:
+        return {"status": self.status, "reason": self.reason,
+                "pose": None if self.pose is None else {"x_m": self.pose[0], "y_m": self.pose[1],
+                                                        "yaw_deg": float(np.rad2deg(self.pose[2]))},
+                "objective_m": self.objective, "holes": [h.to_dict() for h in self.holes],
+                "naive": self.naive, "evaluations": self.evaluations,
+                "map": {"x_m": self.map.get("x"), "y_m": self.map.get("y"),
+                        "yaw_deg": None if self.map.get("yaw") is None else float(np.rad2deg(self.map["yaw"])),
+                        "objective_m": self.map.get("objective")}}
+
+
+# --------------------------------------------------------------------------- problem files
+def load_placement(doc: dict) -> PlacementProblem:
+    """Validate a ``kind = "placement"`` document (see docs/file-formats.md)."""
+    from .holes import hole_from_table
+    where = str(doc["_path"])
+    sc = doc.get("scenario")
+    if not isinstance(sc, str):
+        raise InputError(f"{where}: scenario: expected the path of a cell file, got {sc!r}")
+    scene = load_scenario(resolve(doc["_path"], sc))
+    wt = doc.get("worktable")
+    if not isinstance(wt, dict):
+        raise InputError(f"{where}: missing table [worktable] with size = [x, y, z]")
+    size = numbers(wt, "size", f"{where}: worktable", 3)
+    if np.any(size <= 0):
+        raise InputError(f"{where}: worktable.size: expected 3 positive sizes [m], got {size.tolist()}")
+    tbl = doc.get("holes")
+    if not isinstance(tbl, list) or not tbl:
+        raise InputError(f"{where}: holes: expected a non-empty array of tables [[holes]]")
+    dflt = doc.get("defaults", {}) if isinstance(doc.get("defaults", {}), dict) else {}
+    holes = tuple(hole_from_table(t, f"{where}: holes[{i}]", dflt, name=f"hole {i + 1}")
+                  for i, t in enumerate(tbl))
+    s = doc.get("search")
+    if not isinstance(s, dict):
+        raise InputError(f"{where}: missing table [search] with x, y, yaw ranges")
+    rng = {}
+    for k in ("x", "y", "yaw"):
+        v = numbers(s, k, f"{where}: search", 2)
+        if not v[0] <= v[1]:
+            raise InputError(f"{where}: search.{k}: expected [low, high] with low ≤ high, got {v.tolist()}")
+        rng[k] = v
+    obj = s.get("objective", "max")
+    if obj not in ("max", "mean"):
+        raise InputError(f"{where}: search.objective: expected 'max' or 'mean', got {obj!r}")
+    ints = {}
+    for k, dv, lo in (("samples", 64, 4), ("refine_starts", 3, 0), ("refine_steps", 4, 0), ("map_steps", 9, 0)):
+        v = s.get(k, dv)
+        if not isinstance(v, int) or isinstance(v, bool) or v < lo:
+            raise InputError(f"{where}: search.{k}: expected an integer ≥ {lo}, got {v!r}")
+        ints[k] = v
+    po = s.get("posture_objective", "norm")
+    return PlacementProblem(scene, size, holes, rng["x"], rng["y"], rng["yaw"], obj, ints["samples"],
+                            ints["refine_starts"], ints["refine_steps"], ints["map_steps"], po, where,
+                            Path(where).stem)
+
+
+def load_problem(path):
+    """Load a problem file. ``kind = "placement"`` gives a :class:`PlacementProblem`;
+    other kinds give the validated document (a dict with ``kind``)."""
+    from ..problem import load_problem as _load
+    doc = _load(path)
+    return load_placement(doc) if doc["kind"] == "placement" else doc
+
+
+# --------------------------------------------------------------------------- evaluation
+def _overlap_reason(problem: PlacementProblem, pose) -> str:
+    """'' if the table stands clear of the robot base and the fixed obstacles, else why."""
+    import fcl
+    from ..collision import _transform, make_body
+    g = problem.table_geometry(pose, shrink=1e-3)
+    tb = make_body("worktable", -1, -1, g.T, g.size)
+    to = fcl.CollisionObject(tb.exact, _transform(g.T))
+    cs = problem.scenario.collision()
+    poses = cs.body_poses(np.zeros(problem.scenario.robot.n))
+    for i, b in enumerate(cs.bodies):
+        if b.link == 0:
+            o = fcl.CollisionObject(b.exact, _transform(poses[i]))
+            if fcl.collide(o, to, fcl.CollisionRequest(), fcl.CollisionResult()):
+                return "the table overlaps the robot base"
+    for s, so in zip(cs.static, cs._static_obj):
+        if fcl.collide(so, to, fcl.CollisionRequest(), fcl.CollisionResult()):
+            return f"the table overlaps {s.name!r}"
+    return ""
+
+
+def evaluate_placement(problem: PlacementProblem, pose, baselines: bool = False):
+    """Objective of one table pose: ``(objective or inf, [PostureResult], reason)``.
+
+    Stops at the first infeasible hole (the placement is then infeasible).
+    """
+    why = _overlap_reason(problem, pose)
+    if why:
+        return np.inf, [], why
+    scene = problem.scenario.with_obstacles([problem.table_geometry(pose)])
+    res = []
+    for h in problem.world_holes(pose):
+        r = plan_posture(scene, h, objective=problem.posture_objective, refine=False, baselines=baselines)
+        res.append(r)
+        if r.status != "optimal":
+            return np.inf, res, f"hole {h.name!r}: {r.reason}"
+    vals = np.array([r.objective for r in res])
+    return float(vals.max() if problem.objective == "max" else vals.mean()), res, ""
+
+
+def _work(item):
+    """Executor work item: ``(problem, pose)`` → ``(pose, objective, reason)`` (picklable)."""
+    problem, pose = item
+    obj, _, why = evaluate_placement(problem, pose)
+    return np.asarray(pose, float), obj, why
+
+
+def _evaluate_many(problem, poses, executor, progress=None):
+    items = [(problem, np.asarray(p, float)) for p in poses]
+    if executor is None:
+        out = [_work(it) for it in items]
+        if progress:
+            progress(len(items))
+        return out
+    out = []
+    for r in executor.map(_work, items):
+        out.append(r)
+        if progress:
+            progress(1)
+    return out
+
+
+def naive_pose(problem: PlacementProblem) -> np.ndarray:
+    """The table centred in front of the robot: y = 0, yaw = 0, the nearest x that
+    keeps 0.1 m from the base's footprint, inside the search box when possible."""
+    base_r = 0.2
+    x = base_r + 0.1 + problem.size[0] / 2
+    return np.array([float(np.clip(x, *problem.x)), float(np.clip(0.0, *problem.y)),
+                     float(np.clip(0.0, *problem.yaw))])
+
+
+def place_worktable(problem: PlacementProblem, executor: Executor | None = None, progress: bool = False,
+                    workers: int | None = None, seed: int = 0) -> PlacementResult:
+    """Choose the worktable pose minimising the max (or mean) predicted hole deflection.
+
+    Parameters
+    ----------
+    problem : PlacementProblem (see :func:`load_problem`)
+    executor : concurrent.futures.Executor, optional
+        Where candidates are evaluated. Default: a local process pool with
+        ``workers`` processes (all cores). A Dask ``Client.get_executor()`` or
+        a Ray executor works unchanged.
+    progress : show a progress bar.
+    seed : scrambling seed of the Sobol sequence (the search is deterministic for a seed).
+
+    Examples
+    --------
+    >>> import stiffpose as sp
+    >>> p = sp.load_problem(sp.robot.data_root() / "problems/worktable_placement.toml")
+    >>> p.objective, len(p.holes) >= 8
+    ('max', True)
+    """
+    from scipy.stats import qmc
+    own = executor is None and (workers is None or workers > 1)
+    ex = ProcessPoolExecutor(max_workers=workers or os.cpu_count() or 1) if own else executor
+    lo = np.array([problem.x[0], problem.y[0], problem.yaw[0]])
+    hi = np.array([problem.x[1], problem.y[1], problem.yaw[1]])
+    span = hi - lo
+    n_total = problem.samples + problem.refine_starts * problem.refine_steps * 6 + problem.map_steps ** 2 + 1
+    bar, tick = None, None
+    if progress:
+        from rich.progress import Progress
+        bar = Progress(transient=True)
+        bar.start()
+        task = bar.add_task("placing the worktable", total=n_total)
+        tick = lambda k: bar.advance(task, k)  # noqa: E731
+    try:
+        pts = qmc.Sobol(d=3, scramble=True, seed=seed).random(problem.samples)
+        cand = lo + pts * span
+        naive = naive_pose(problem)
+        evals = _evaluate_many(problem, np.vstack([naive[None], cand]), ex, tick)
+        hist = [(p, o) for p, o, _ in evals]
+        naive_obj = evals[0][1]
+        # compass search from the best distinct starts
+        order = sorted(range(len(hist)), key=lambda i: hist[i][1])
+        starts = [hist[i] for i in order[:problem.refine_starts] if np.isfinite(hist[i][1])]
+        step0 = np.where(span > 0, span / 8, 0.0)
+        for p0, o0 in starts:
+            p, o, step = p0.copy(), o0, step0.copy()
+            for _ in range(problem.refine_steps):
+                trial = []
+                for k in range(3):
+                    for sgn in (1, -1):
+                        if step[k] > 0:
+                            t = p.copy()
+                            t[k] = np.clip(t[k] + sgn * step[k], lo[k], hi[k])
+                            trial.append(t)
+                if not trial:
+                    break
+                res = _evaluate_many(problem, trial, ex, tick)
+                hist += [(pp, oo) for pp, oo, _ in res]
+                j = int(np.argmin([r[1] for r in res]))
+                if res[j][1] < o:
+                    p, o = res[j][0], res[j][1]
+                else:
+                    step = step / 2
+        best_i = int(np.argmin([h[1] for h in hist]))
+        best_pose, best_obj = hist[best_i]
+        # floor map at the best yaw
+        fmap = {"x": None, "y": None, "yaw": None, "objective": None}
+        if problem.map_steps > 1 and np.isfinite(best_obj):
+            xs = np.linspace(problem.x[0], problem.x[1], problem.map_steps)
+            ys = np.linspace(problem.y[0], problem.y[1], problem.map_steps)
+            grid = [(x, y, best_pose[2]) for x in xs for y in ys]
+            res = _evaluate_many(problem, grid, ex, tick)
+            vals = np.array([r[1] for r in res]).reshape(len(xs), len(ys))
+            hist += [(pp, oo) for pp, oo, _ in res]
+            fmap = {"x": xs, "y": ys, "yaw": best_pose[2], "objective": np.where(np.isfinite(vals), vals, np.nan)}
+            i = int(np.argmin(np.where(np.isfinite(vals), vals, np.inf)))
+            if np.isfinite(vals.flat[i]) and vals.flat[i] < best_obj:
+                best_obj = float(vals.flat[i])
+                best_pose = np.array(grid[i], float)
+    finally:
+        if own:
+            ex.shutdown()
+        if bar is not None:
+            bar.stop()
+    H = np.array([[*p, o] for p, o in hist], float)
+    naive_d = {"pose": {"x_m": naive[0], "y_m": naive[1], "yaw_deg": float(np.rad2deg(naive[2]))},
+               "objective_m": None if not np.isfinite(naive_obj) else float(naive_obj)}
+    if not np.isfinite(best_obj):
+        why = evals[0][2] or "every sampled placement is infeasible"
+        return PlacementResult("infeasible", f"no placement in the search box keeps every hole feasible "
+                               f"(e.g. naive placement: {why})", None, None, (), fmap, naive_d, len(hist), H)
+    obj, holes, _ = evaluate_placement(problem, best_pose, baselines=True)
+    return PlacementResult("optimal", "", np.asarray(best_pose, float), float(obj), tuple(holes), fmap,
+                           naive_d, len(hist), H)
