@@ -275,6 +275,14 @@ def identify(data: Path = typer.Argument(..., help="Measurement CSV."), robot: s
         out.print(results_table(results, r, f"{data}: {meas.m} measurements"))
 
 
+def _kv_table(title: str) -> Table:
+    """A two-column quantity / value table."""
+    t = Table(title=title)
+    t.add_column("quantity")
+    t.add_column("value", justify="right")
+    return t
+
+
 @app.command()
 @guarded
 def workspace(robot: str = ROBOT, samples: int = typer.Option(100_000, help="Joint-space samples."),
@@ -293,9 +301,7 @@ def workspace(robot: str = ROBOT, samples: int = typer.Option(100_000, help="Joi
         res["plot"] = plot_workspace(c, plot, title=f"{r.name}: {len(c.points)} samples")
     _emit(res, json, out_dir)
     if not json:
-        t = Table(title=f"{r.name}: workspace, {len(c.points)} samples ({method})")
-        t.add_column("quantity")
-        t.add_column("value", justify="right")
+        t = _kv_table(f"{r.name}: workspace, {len(c.points)} samples ({method})")
         t.add_row("near-singular fraction", f"{c.singular.mean():.1%}")
         for k, lab in ((0, "x"), (1, "y"), (2, "z")):
             t.add_row(f"{lab} range [m]", f"{c.points[:, k].min():.3f} … {c.points[:, k].max():.3f}")
@@ -326,9 +332,7 @@ def zone(point: str = typer.Option(..., help="Point x,y,z in world [m]."), robot
         res["plot"] = plot_zone(z, plot)
     _emit(res, json, out_dir)
     if not json:
-        t = Table(title=f"{r.name}: dexterous zone at {p.tolist()} m ({step:g}° grid)")
-        t.add_column("quantity")
-        t.add_column("value", justify="right")
+        t = _kv_table(f"{r.name}: dexterous zone at {p.tolist()} m ({step:g}° grid)")
         t.add_row("reachable directions", f"{z.fraction:.1%} of {z.reachable.size}")
         if z.thesis is not None:
             t.add_row("dissertation estimate covers", f"{z.thesis.mask.mean():.1%}")

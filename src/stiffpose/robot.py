@@ -9,7 +9,6 @@ revolute joints, parsed with the standard library).
 from __future__ import annotations
 
 import math
-import tomllib
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -20,6 +19,7 @@ from . import kinematics as kin
 from .checks import check_transform
 from .errors import InputError
 from .frames import inv_transform, rot_x, rot_z, transform, xyz_rpy_to_transform
+from .tomlio import numbers, read_toml
 from .units import factor
 
 
@@ -265,22 +265,6 @@ def _get(d: dict, key: str, where: str, kind=None):
     return v
 
 
-def _vec(d: dict, key: str, where: str, n: int | None = None, default=None) -> np.ndarray:
-    if key not in d:
-        if default is not None:
-            return np.asarray(default, float)
-        raise InputError(f"{where}: missing field '{key}'")
-    v = d[key]
-    if not isinstance(v, list) or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
-        raise InputError(f"{where}.{key}: expected a list of numbers, got {v!r}")
-    a = np.asarray(v, float)
-    if n is not None and a.shape != (n,):
-        raise InputError(f"{where}.{key}: expected {n} numbers, got {len(v)}")
-    if not np.all(np.isfinite(a)):
-        raise InputError(f"{where}.{key}: expected finite numbers, got {v!r}")
-    return a
-
-
 def _dh(theta_offset, d, a, alpha):
     return transform(rot_x(alpha), [a, 0.0, 0.0]) if d == 0 else \
         transform(p=[0.0, 0.0, d]) @ transform(rot_x(alpha), [a, 0.0, 0.0])
@@ -289,12 +273,7 @@ def _dh(theta_offset, d, a, alpha):
 def load_robot_toml(path: Path) -> Robot:
     """Load a robot TOML file (format in ``docs/file-formats.md``)."""
     where = str(path)
-    try:
-        doc = tomllib.loads(Path(path).read_text())
-    except FileNotFoundError:
-        raise InputError(f"{where}: file not found") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{where}: TOML syntax error: {exc}") from None
+    doc = read_toml(path)
     name = str(doc.get("name", Path(path).parent.name))
     ch = _get(doc, "chain", where, dict)
     cw = f"{where}: chain"
@@ -323,19 +302,19 @@ def load_robot_toml(path: Path) -> Robot:
         sign.append(float(s))
         offset.append(vals["offset"] * au)
     n = len(rows)
-    T_last_flange = xyz_rpy_to_transform(_vec(ch, "flange_xyz", cw, 3, [0, 0, 0]) * lu,
-                                         _vec(ch, "flange_rpy", cw, 3, [0, 0, 0]) * au)
+    T_last_flange = xyz_rpy_to_transform(numbers(ch, "flange_xyz", cw, 3, [0, 0, 0]) * lu,
+                                         numbers(ch, "flange_rpy", cw, 3, [0, 0, 0]) * au)
     lim = _get(doc, "limits", where, dict)
     lw = f"{where}: limits"
     lau = factor(lim.get("angle_unit", "rad"), f"{lw}.angle_unit")
-    lower = _vec(lim, "lower", lw, n) * lau
-    upper = _vec(lim, "upper", lw, n) * lau
-    velocity = _vec(lim, "velocity", lw, n) * lau if "velocity" in lim else None
+    lower = numbers(lim, "lower", lw, n) * lau
+    upper = numbers(lim, "upper", lw, n) * lau
+    velocity = numbers(lim, "velocity", lw, n) * lau if "velocity" in lim else None
     stiffness, ssrc = None, ""
     if "stiffness" in doc:
         st = _get(doc, "stiffness", where, dict)
         sw = f"{where}: stiffness"
-        k = _vec(st, "values", sw, n) * factor(st.get("unit", "N*m/rad"), f"{sw}.unit")
+        k = numbers(st, "values", sw, n) * factor(st.get("unit", "N*m/rad"), f"{sw}.unit")
         if np.any(k <= 0):
             raise InputError(f"{sw}.values: expected strictly positive stiffness, got {k.tolist()}")
         stiffness, ssrc = k, str(st.get("source", ""))
@@ -348,7 +327,7 @@ def load_robot_toml(path: Path) -> Robot:
         mp = Path(path).parent / str(_get(m, "file", mw, str))
         if not mp.is_file():
             raise InputError(f"{mw}.file: mesh {mp} not found")
-        X = xyz_rpy_to_transform(_vec(m, "xyz", mw, 3, [0, 0, 0]) * lu, _vec(m, "rpy", mw, 3, [0, 0, 0]) * au)
+        X = xyz_rpy_to_transform(numbers(m, "xyz", mw, 3, [0, 0, 0]) * lu, numbers(m, "rpy", mw, 3, [0, 0, 0]) * au)
         # mesh poses are given in DH frame `body`; store them relative to the rotated frame
         L = X if body == 0 else F[body - 1] @ X
         meshes.append(Mesh(str(m.get("link", mp.stem)), body, mp, L))
@@ -357,10 +336,10 @@ def load_robot_toml(path: Path) -> Robot:
         o = _get(doc, "opw", where, dict)
         ow = f"{where}: opw"
         vals = {k: float(_get(o, k, ow)) * lu for k in ("a1", "a2", "b", "c1", "c2", "c3", "c4")}
-        opw = kin.OPWParameters(**vals, offsets=_vec(o, "offsets", ow, 6) * au,
-                                sign_corrections=_vec(o, "sign_corrections", ow, 6))
-    T_base = xyz_rpy_to_transform(_vec(ch, "base_xyz", cw, 3, [0, 0, 0]) * lu,
-                                  _vec(ch, "base_rpy", cw, 3, [0, 0, 0]) * au)
+        opw = kin.OPWParameters(**vals, offsets=numbers(o, "offsets", ow, 6) * au,
+                                sign_corrections=numbers(o, "sign_corrections", ow, 6))
+    T_base = xyz_rpy_to_transform(numbers(ch, "base_xyz", cw, 3, [0, 0, 0]) * lu,
+                                  numbers(ch, "base_rpy", cw, 3, [0, 0, 0]) * au)
     return _make_robot(name, joints, T_base, F, sign, offset, T_last_flange, lower, upper,
                        velocity, stiffness, ssrc, meshes, opw, where)
 

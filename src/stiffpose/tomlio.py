@@ -7,18 +7,14 @@ from pathlib import Path
 
 import numpy as np
 
+from .checks import read_text_file
 from .errors import InputError
 
 
 def read_toml(path) -> dict:
     """Parse a TOML file; errors name the file and, for syntax errors, the line."""
     p = Path(path)
-    try:
-        text = p.read_text()
-    except FileNotFoundError:
-        raise InputError(f"{p}: file not found") from None
-    except IsADirectoryError:
-        raise InputError(f"{p}: is a directory, expected a TOML file") from None
+    text = read_text_file(p, "TOML file")
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import csv
 import io as _io
-import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -18,7 +17,7 @@ import numpy as np
 from ..checks import check_array
 from ..errors import InputError
 from ..report import write_atomic
-from ..units import factor
+from ..csvio import number, read_table
 
 TRANS = ("dx", "dy", "dz")
 ROT = ("rx", "ry", "rz")
@@ -71,9 +70,6 @@ class Measurements:
         return self.deflection.shape[1]
 
 
-_HEAD = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_]*)\s*(?:\[\s*([^\]]+)\s*\])?\s*$")
-
-
 def read_measurements(path, n: int = 6) -> Measurements:
     """Read a measurement CSV; errors name the file, column and row.
 
@@ -86,24 +82,7 @@ def read_measurements(path, n: int = 6) -> Measurements:
     >>> read_measurements(p).deflection.tolist()
     [[0.0001, 0.0, -0.0012]]
     """
-    p = Path(path)
-    try:
-        text = p.read_text()
-    except FileNotFoundError:
-        raise InputError(f"{p}: file not found") from None
-    rows = list(csv.reader(_io.StringIO(text)))
-    rows = [r for r in rows if r and not (len(r) == 1 and not r[0].strip()) and not r[0].lstrip().startswith("#")]
-    if not rows:
-        raise InputError(f"{p}: empty file, expected a header row")
-    cols, scale = [], []
-    for h in rows[0]:
-        mt = _HEAD.match(h)
-        if not mt:
-            raise InputError(f"{p}: header {h!r} is not a column name (like 'dx' or 'dx[mm]')")
-        name = mt.group(1).lower()
-        cols.append(name)
-        unit = mt.group(2)
-        scale.append(1.0 if unit is None else factor(unit, f"{p}: column {h!r}"))
+    p, cols, scale, body = read_table(path)
     need = [f"q{i + 1}" for i in range(n)] + list(WRENCH) + list(TRANS)
     missing = [c for c in need if c not in cols]
     if missing:
@@ -112,20 +91,7 @@ def read_measurements(path, n: int = 6) -> Measurements:
     has_rot = all(c in cols for c in ROT)
     if any(c in cols for c in ROT) and not has_rot:
         raise InputError(f"{p}: give all of rx, ry, rz or none")
-    data = []
-    for i, r in enumerate(rows[1:], start=2):
-        if len(r) != len(cols):
-            raise InputError(f"{p}: row {i}: expected {len(cols)} values, got {len(r)}")
-        vals = []
-        for c, v in zip(cols, r):
-            try:
-                x = float(v)
-            except ValueError:
-                raise InputError(f"{p}: row {i}, column {c}: expected a number, got {v!r}") from None
-            if not np.isfinite(x):
-                raise InputError(f"{p}: row {i}, column {c}: expected a finite number, got {v!r}")
-            vals.append(x)
-        data.append(vals)
+    data = [[number(p, i, c, v) for c, v in zip(cols, r)] for i, r in body]
     if not data:
         raise InputError(f"{p}: no data rows")
     A = np.asarray(data) * np.asarray(scale)

@@ -7,18 +7,11 @@ the header: ``x[mm]``, ``thrust[kN]``.
 
 from __future__ import annotations
 
-import csv
-import io
-import re
-from pathlib import Path
-
 import numpy as np
 
+from ..csvio import number, read_table
 from ..errors import InputError
-from ..units import factor
 from .posture import Hole
-
-_HEAD = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_]*)\s*(?:\[\s*([^\]]+)\s*\])?\s*$")
 
 
 def hole_from_table(t: dict, where: str, defaults: dict | None = None, lu: float = 1.0,
@@ -63,22 +56,7 @@ def read_holes(path, defaults: dict | None = None) -> list[Hole]:
     ('A1', [0.8, 0.0, 0.55], 300.0)
     """
     defaults = defaults or {}
-    p = Path(path)
-    try:
-        text = p.read_text()
-    except FileNotFoundError:
-        raise InputError(f"{p}: file not found") from None
-    rows = [r for r in csv.reader(io.StringIO(text)) if r and any(c.strip() for c in r)
-            and not r[0].lstrip().startswith("#")]
-    if not rows:
-        raise InputError(f"{p}: empty file, expected a header row")
-    cols, scale = [], []
-    for h in rows[0]:
-        m = _HEAD.match(h)
-        if not m:
-            raise InputError(f"{p}: header {h!r} is not a column name")
-        cols.append(m.group(1).lower())
-        scale.append(1.0 if m.group(2) is None else factor(m.group(2), f"{p}: column {h!r}"))
+    p, cols, scale, body = read_table(path)
     for c in ("x", "y", "z"):
         if c not in cols:
             raise InputError(f"{p}: missing column {c}; expected x, y, z[, nx, ny, nz][, thrust, torque][, name]")
@@ -86,21 +64,8 @@ def read_holes(path, defaults: dict | None = None) -> list[Hole]:
     if any(c in cols for c in ("nx", "ny", "nz")) and not has_axis:
         raise InputError(f"{p}: give all of nx, ny, nz or none")
     holes = []
-    for i, r in enumerate(rows[1:], start=2):
-        if len(r) != len(cols):
-            raise InputError(f"{p}: row {i}: expected {len(cols)} values, got {len(r)}")
-        vals = {}
-        for c, s, v in zip(cols, scale, r):
-            if c == "name":
-                vals[c] = v.strip()
-                continue
-            try:
-                x = float(v)
-            except ValueError:
-                raise InputError(f"{p}: row {i}, column {c}: expected a number, got {v!r}") from None
-            if not np.isfinite(x):
-                raise InputError(f"{p}: row {i}, column {c}: expected a finite number, got {v!r}")
-            vals[c] = x * s
+    for i, r in body:
+        vals = {c: (v.strip() if c == "name" else number(p, i, c, v) * s) for c, s, v in zip(cols, scale, r)}
         axis = np.array([vals["nx"], vals["ny"], vals["nz"]]) if has_axis else defaults.get("axis")
         try:
             holes.append(Hole([vals["x"], vals["y"], vals["z"]], axis,
