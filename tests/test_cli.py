@@ -85,3 +85,21 @@ def test_console_script_is_installed():
     out = subprocess.run([sys.executable, "-m", "stiffpose.cli", "fk", "0,0,0,0,0,0", "--json"],
                          capture_output=True, text=True, check=True)
     assert json.loads(out.stdout)["xyz"] == pytest.approx([0.89, 0.0, 1.25])
+
+
+def test_deflection_cli(robot):
+    res = run("deflection", "0,0.3,-0.2,0,-1.2,0", "--wrench", "0,0,-60,0,0,0", "--json")
+    assert res.exit_code == 0
+    d = json.loads(res.stdout)
+    import stiffpose as sp
+    np.testing.assert_allclose(d["deflection"], sp.deflection(robot, [0, 0.3, -0.2, 0, -1.2, 0], [0, 0, -60, 0, 0, 0]))
+    res = run("deflection", "0,0.3,-0.2,0,-1.2,0", "--wrench", "0,0,-60")
+    assert res.exit_code == 2 and "--wrench: expected 6" in " ".join(res.stderr.split())
+
+
+def test_workspace_capability_cli(tmp_path):
+    res = run("workspace", "--samples", "1000", "--capability", str(tmp_path / "cap.npz"), "--voxel", "0.5",
+              "--directions", "6", "--json")
+    assert res.exit_code == 0
+    d = json.loads(res.stdout)
+    assert d["capability"]["voxels"] > 0 and (tmp_path / "cap.npz").is_file()

@@ -209,3 +209,18 @@ def test_solve_posture_problem_writes_files_and_no_partial_output(tmp_path):
     assert res.exit_code == 1 and "P1: out of reach" in " ".join(res.stderr.split())
     json.loads((out2 / "result.json").read_text())
     assert not [p for p in out2.iterdir() if p.name.startswith(".")]
+
+
+def test_off_axis_tcp_searches_gamma_and_verifies(cell):
+    """An offset spindle: γ changes the deflection, so the full γ grid is searched."""
+    from dataclasses import replace
+    from stiffpose.frames import transform as tf
+    rob = cell.robot.with_tool(tf(p=[0.06, 0.0, 0.22]))
+    sc = replace(cell, robot=rob)
+    object.__setattr__(sc, "_collision", None)
+    sc.__dict__.pop("_collision", None)
+    h = sp.Hole([0.95, -0.15, 0.55], [0, 0, -1], thrust=250.0, torque=3.0)
+    r = sp.plan_posture(sc, h)
+    assert r.status == "optimal"
+    _exactly_valid(sc, r)
+    assert r.objective <= r.baselines["coarse_20deg"] * (1 + 1e-9) <= r.baselines["fixed_gamma"] * (1 + 1e-9)

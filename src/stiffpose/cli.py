@@ -275,6 +275,35 @@ def identify(data: Path = typer.Argument(..., help="Measurement CSV."), robot: s
         out.print(results_table(results, r, f"{data}: {meas.m} measurements"))
 
 
+@app.command()
+@guarded
+def deflection(q: str = typer.Argument(..., help="Joint angles q1,…,q6 (URDF convention)."),
+               wrench: str = typer.Option(..., help="Load on the tool Fx,Fy,Fz,Mx,My,Mz [N, N·m], world axes."),
+               robot: str = ROBOT, deg: bool = DEG,
+               complementary: bool = typer.Option(False, help="Include the load-dependent K_X."),
+               tool_xyz: Optional[str] = typer.Option(None, help="TCP position in tool0 [m], x,y,z."),
+               tool_rpy: Optional[str] = typer.Option(None, help="TCP roll,pitch,yaw in tool0."),
+               json: bool = JSON, out_dir: Optional[Path] = OUT):
+    """Predicted TCP deflection (VJM model) of a posture under a load."""
+    from .stiffness import deflection as _defl
+    r = _robot(robot, tool_xyz, tool_rpy, deg)
+    qv = parse_vec(q, r.n, "q")
+    qv = np.deg2rad(qv) if deg else qv
+    w = parse_vec(wrench, 6, "--wrench")
+    dt = _defl(r, qv, w, complementary=complementary)
+    res = {"robot": r.name, "q": qv, "wrench": w, "deflection": dt, "translation_norm_m": float(np.linalg.norm(dt[:3])),
+           "complementary": complementary, "stiffness_source": r.stiffness_source}
+    _emit(res, json, out_dir)
+    if not json:
+        t = _kv_table(f"{r.name}: predicted deflection ({'with' if complementary else 'without'} K_X)")
+        for k, lab in enumerate(("dx", "dy", "dz")):
+            t.add_row(f"{lab} [µm]", f"{dt[k] * 1e6:.3f}")
+        for k, lab in enumerate(("rx", "ry", "rz")):
+            t.add_row(f"{lab} [µrad]", f"{dt[3 + k] * 1e6:.3f}")
+        t.add_row("‖δp‖ [µm]", f"{np.linalg.norm(dt[:3]) * 1e6:.3f}")
+        out.print(t)
+
+
 def _kv_table(title: str) -> Table:
     """A two-column quantity / value table."""
     t = Table(title=title)
@@ -289,13 +318,20 @@ def workspace(robot: str = ROBOT, samples: int = typer.Option(100_000, help="Joi
               method: str = typer.Option("random", help="random | grid (n steps per joint)"),
               seed: int = typer.Option(0, help="Random seed."),
               plot: Optional[Path] = typer.Option(None, help="Figure to write (PNG)."),
+              capability: Optional[Path] = typer.Option(None, help="Also compute the capability map and "
+                                                                   "save it here (.npz)."),
+              voxel: float = typer.Option(0.05, help="Capability-map voxel size [m]."),
+              directions: int = typer.Option(50, help="Capability-map tool directions per voxel."),
               json: bool = JSON, out_dir: Optional[Path] = OUT):
     """Workspace cloud: reachable vs near-singular samples (3-D and top/front/side views)."""
     from .robot import load_robot
-    from .workspace import workspace_cloud
+    from .workspace import capability_map, workspace_cloud
     r = load_robot(robot)
     c = workspace_cloud(r, samples, method, rng=seed)
     res = {"robot": r.name, **c.to_dict()}
+    if capability is not None:
+        cm = capability_map(r, voxel=voxel, directions=directions, progress=not json)
+        res["capability"] = {**cm.to_dict(), "file": cm.save(capability)}
     if plot:
         from .plots import plot_workspace
         res["plot"] = plot_workspace(c, plot, title=f"{r.name}: {len(c.points)} samples")
