@@ -224,3 +224,13 @@ def test_off_axis_tcp_searches_gamma_and_verifies(cell):
     assert r.status == "optimal"
     _exactly_valid(sc, r)
     assert r.objective <= r.baselines["coarse_20deg"] * (1 + 1e-9) <= r.baselines["fixed_gamma"] * (1 + 1e-9)
+
+
+def test_report_equals_all_pairs_on_the_meshes(cell):
+    cs = cell.collision()
+    for q in np.random.default_rng(3).uniform(cell.robot.lower, cell.robot.upper, (40, 6)):
+        rep = cs.report(q)
+        ex = cs._objects(cs.body_poses(q), "exact")
+        allo = min(cs._dist(ex[i], cs._static_obj[j]) for i, j in cs.obstacle_pairs)
+        alls = min(cs._dist(ex[i], ex[j]) for i, j in cs.self_pairs)
+        assert rep.clearance == allo and rep.self_distance == alls

@@ -317,18 +317,33 @@ class CollisionScene:
         return True
 
     def report(self, q) -> ClearanceReport:
-        """Exact clearance and self-distance of posture ``q (6,)`` (every pair on the exact meshes)."""
+        """Exact clearance and self-distance of posture ``q (6,)``.
+
+        The minimum over pairs of the exact-mesh distances: pairs are visited in
+        order of their hull distance (a lower bound), and the search stops when
+        the next bound exceeds the smallest exact distance found — the result is
+        the same as computing every pair on the meshes.
+        """
         poses = self.body_poses(q)
+        hull = self._objects(poses, "hull")
         ex = self._objects(poses, "exact")
-        best, pair = np.inf, ("", "")
-        for i, j in self.obstacle_pairs:
-            d = self._dist(ex[i], self._static_obj[j])
-            if d < best:
-                best, pair = d, (self.bodies[i].name, self.static[j].name)
-        sbest, spair = np.inf, ("", "")
-        for i, j in self.self_pairs:
-            d = self._dist(ex[i], ex[j])
-            if d < sbest:
-                sbest, spair = d, (self.bodies[i].name, self.bodies[j].name)
+
+        def minimum(pairs, static):
+            if not pairs:
+                return np.inf, ("", "")
+            lb = [self._dist(hull[i], self._static_hull[j] if static else hull[j]) for i, j in pairs]
+            best, who = np.inf, ("", "")
+            for k in np.argsort(lb):
+                if lb[k] > best:
+                    break
+                i, j = pairs[k]
+                d = self._dist(ex[i], self._static_obj[j] if static else ex[j])
+                if d < best:
+                    best = d
+                    who = (self.bodies[i].name, self.static[j].name if static else self.bodies[j].name)
+            return best, who
+
+        best, pair = minimum(self.obstacle_pairs, True)
+        sbest, spair = minimum(self.self_pairs, False)
         return ClearanceReport(float(best), pair, float(sbest), spair,
                                bool(best >= self.clearance and sbest > 0.0))
