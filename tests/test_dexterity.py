@@ -7,6 +7,7 @@ from typer.testing import CliRunner
 import stiffpose as sp
 from stiffpose.cli import app
 from stiffpose.frames import abg_to_matrix, tool_direction, transform
+from conftest import ROOT
 
 
 @pytest.fixture(scope="module")
@@ -109,3 +110,14 @@ def test_zone_cli(tmp_path):
     assert res.exit_code == 1 and "no tool direction is reachable" in " ".join(res.stderr.split())
     res = r.invoke(app, ["zone", "--point", "0.8,0"])
     assert res.exit_code == 2 and "--point" in res.stderr
+
+
+def test_on_axis_tool_detection(robot):
+    from stiffpose.dexterity import on_axis_tool
+    from stiffpose.frames import rpy_to_matrix
+    assert on_axis_tool(robot)
+    assert on_axis_tool(robot.with_tool(transform(p=[0, 0, 0.3])))
+    assert not on_axis_tool(robot.with_tool(transform(p=[0.05, 0, 0.3])))
+    assert not on_axis_tool(robot.with_tool(transform(rpy_to_matrix([0.3, 0, 0]), [0, 0, 0.3])))
+    u = sp.load_robot(ROOT / "scenarios/robots/fanuc_m10ia/m10ia.urdf")
+    assert on_axis_tool(u) and on_axis_tool(u.with_tool(transform(p=[0, 0, 0.2])))

@@ -60,11 +60,14 @@ def check_transform(T, name: str) -> np.ndarray:
     (4, 4)
     """
     a = check_array(T, name, (4, 4))
-    R = a[..., :3, :3]
-    err = np.abs(np.swapaxes(R, -1, -2) @ R - np.eye(3)).max(initial=0.0)
+    R = a.reshape(-1, 4, 4)[:, :3, :3]
+    c = [R[:, :, k] for k in range(3)]                       # columns, (N, 3) each
+    dots = [np.einsum("ni,ni->n", c[i], c[j]) - (1.0 if i == j else 0.0)
+            for i in range(3) for j in range(i, 3)]
+    err = max((np.abs(d).max(initial=0.0) for d in dots), default=0.0)
     if err > 1e-6:
         raise InputError(f"{name}: rotation part is not orthonormal (|RᵀR − I| = {err:.2e}, expected ≤ 1e-6)")
-    det = np.linalg.det(R)
+    det = np.einsum("ni,ni->n", c[0], np.cross(c[1], c[2]))
     if np.any(det < 0):
         raise InputError(f"{name}: rotation part has determinant −1 (a reflection), expected +1")
     if np.abs(a[..., 3, :] - [0.0, 0.0, 0.0, 1.0]).max(initial=0.0) > 1e-12:

@@ -24,9 +24,12 @@ OBJECTIVES = ("norm", "lateral", "worst_case")
 
 
 def on_axis_tool(robot) -> bool:
-    """True when the TCP lies on the J6 axis and J6 can turn a full 2π."""
-    T = robot.chain.T_tip
-    return bool(np.hypot(T[0, 3], T[1, 3]) < 1e-12 and robot.upper[-1] - robot.lower[-1] >= 2 * np.pi - 1e-9)
+    """True when the TCP lies on the last joint's axis, its z-axis is parallel to it, and
+    the joint can turn a full 2π: then γ about the tool axis is a pure J6 rotation."""
+    T = robot.chain.F[-1] @ robot.chain.T_tip          # TCP in the frame J6 rotates about z
+    on_axis = np.hypot(T[0, 3], T[1, 3]) < 1e-12
+    parallel = abs(abs(T[2, 2]) - 1.0) < 1e-12
+    return bool(on_axis and parallel and robot.upper[-1] - robot.lower[-1] >= 2 * np.pi - 1e-9)
 
 
 def tool_wrench(R, wrench_tool) -> np.ndarray:
