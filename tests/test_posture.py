@@ -234,3 +234,19 @@ def test_report_equals_all_pairs_on_the_meshes(cell):
         allo = min(cs._dist(ex[i], cs._static_obj[j]) for i, j in cs.obstacle_pairs)
         alls = min(cs._dist(ex[i], ex[j]) for i, j in cs.self_pairs)
         assert rep.clearance == allo and rep.self_distance == alls
+
+
+def test_posture_cli_hole_csv_and_problem_csv(tmp_path):
+    csvp = tmp_path / "holes.csv"
+    csvp.write_text("name,x[mm],y[mm],z[mm],nx,ny,nz\nA,950,-150,550,0,0,-1\nB,3000,0,550,0,0,-1\n")
+    res = CliRunner().invoke(app, ["posture", "--holes", str(csvp), "--thrust", "250", "--json"])
+    assert res.exit_code == 1 and "B: out of reach" in " ".join(res.stderr.split())
+    d = json.loads(res.stdout)
+    assert [h["status"] for h in d["holes"]] == ["optimal", "infeasible"]
+    prob = tmp_path / "p.toml"
+    prob.write_text(f'kind = "posture"\nscenario = "{CELL}"\nholes_csv = "holes.csv"\n[defaults]\nthrust = 250.0\n')
+    csvp.write_text("name,x,y,z,nx,ny,nz\nA,0.95,-0.15,0.55,0,0,-1\n")
+    res = CliRunner().invoke(app, ["solve", str(prob), "--out", str(tmp_path / "o"), "--json"])
+    assert res.exit_code == 0, res.stderr
+    res = CliRunner().invoke(app, ["posture"])
+    assert res.exit_code == 2 and "--hole / --holes" in res.stderr

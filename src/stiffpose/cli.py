@@ -423,7 +423,9 @@ def _posture_output(results, as_json, out_dir, title, figure: bool):
 
 @app.command()
 @guarded
-def posture(hole: str = typer.Option(..., help="Hole point x,y,z in world [m]."),
+def posture(hole: Optional[str] = typer.Option(None, help="Hole point x,y,z in world [m]."),
+            holes: Optional[Path] = typer.Option(None, help="Or a hole list CSV: name, x, y, z[, nx, ny, nz]"
+                                                            "[, thrust, torque]."),
             scenario: Optional[Path] = typer.Option(None, help="Cell file (default: the bundled drilling cell)."),
             axis: Optional[str] = typer.Option(None, help="Drilling axis nx,ny,nz (into the material); "
                                                           "omit to let the planner choose."),
@@ -436,7 +438,17 @@ def posture(hole: str = typer.Option(..., help="Hole point x,y,z in world [m].")
     from .planning.posture import Hole, plan_posture
     from .robot import data_root
     from .scenario import load_scenario
+    from .planning.holes import read_holes
+    from .planning.posture import plan_postures
+    if (hole is None) == (holes is None):
+        raise InputError("--hole / --holes: give one hole point (--hole x,y,z) or a hole CSV (--holes FILE)")
     sc = load_scenario(scenario or data_root() / "scenarios/cells/m10ia_drilling_cell.toml")
+    if holes is not None:
+        hl = read_holes(holes, {"thrust": thrust, "torque": torque,
+                                **({"axis": parse_vec(axis, 3, "--axis")} if axis else {})})
+        rs = plan_postures(sc, hl, objective=objective, tilt_deg=tilt, progress=not json)
+        _posture_output(rs, json, out_dir, f"{sc.name}: postures for {holes}", figure=out_dir is not None)
+        return
     h = Hole(parse_vec(hole, 3, "--hole"), parse_vec(axis, 3, "--axis") if axis else None,
              thrust=thrust, torque=torque, name="hole")
     r = plan_posture(sc, h, objective=objective, tilt_deg=tilt)
