@@ -15,6 +15,7 @@ from typing import Optional
 import numpy as np
 import typer
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from . import frames, report
@@ -39,13 +40,14 @@ def guarded(fn):
         try:
             return fn(*a, **kw)
         except InputError as exc:
-            err.print(f"[bold red]error:[/] {exc}", markup=True, highlight=False, soft_wrap=True)
+            err.print(f"[bold red]error:[/] {escape(str(exc))}", markup=True, highlight=False, soft_wrap=True)
             raise typer.Exit(2)
         except InfeasibleError as exc:
-            err.print(f"[bold yellow]infeasible:[/] {exc}", markup=True, highlight=False, soft_wrap=True)
+            err.print(f"[bold yellow]infeasible:[/] {escape(str(exc))}", markup=True, highlight=False,
+                      soft_wrap=True)
             raise typer.Exit(1)
         except StiffposeError as exc:
-            err.print(f"[bold red]error:[/] {exc}", markup=True, highlight=False, soft_wrap=True)
+            err.print(f"[bold red]error:[/] {escape(str(exc))}", markup=True, highlight=False, soft_wrap=True)
             raise typer.Exit(1)
     return wrapper
 
