@@ -205,6 +205,22 @@ class _Search:
             self.obj[feas] = deflection_objective(dt, d_all, w, C, objective)
         self._memo: dict = {}
 
+    def _arm_bounds(self, d: int, s: int):
+        """Sphere bounds of the sampled posture (d, γ0, s); computed in batches of the next
+        candidates in objective order, so a search that stops early pays for few."""
+        if not hasattr(self, "_lb_cache"):
+            idx = np.argwhere(self.feas[:, 0, :])
+            o = self.obj[idx[:, 0], 0, idx[:, 1]]
+            self._lb_queue = [tuple(map(int, idx[k])) for k in np.argsort(o, kind="stable")]
+            self._lb_cache = {}
+        if (d, s) not in self._lb_cache:
+            batch = [(d, s)] + [g for g in self._lb_queue if g not in self._lb_cache and g != (d, s)][:63]
+            qs = np.array([self.q[a, 0, b] for a, b in batch])
+            lo, ls = self.cs.lower_bounds(qs)
+            for k, g in enumerate(batch):
+                self._lb_cache[g] = (lo[k], ls[k])
+        return self._lb_cache[(d, s)]
+
     def postures(self, d: int, s: int, gammas: np.ndarray):
         """In-limit, margin-feasible postures of branch slot ``s`` at direction ``d`` for γ values."""
         R = self.R0[d] @ rot_z(gammas)
@@ -236,14 +252,13 @@ class _Search:
             todo.append(g)
         todo = np.asarray(todo, float)
         split = self.on_axis
-        if split and arm_key not in self._memo and len(todo):
-            # the arm (link_1 … link_5) is the same for every γ: one check decides the group
-            q1, ok1 = self.postures(d, s, todo[:1])
-            if ok1[0]:
-                lo1, ls1 = self.cs.lower_bounds(q1)
-                self._memo[arm_key] = self.cs.feasible(q1[0], (lo1[0], ls1[0]), part="arm")
-                if not self._memo[arm_key]:
-                    return None
+        if split and arm_key not in self._memo and len(todo) and self.feas[d, 0, s]:
+            # the arm (link_1 … link_5) is the same for every γ: one check of the sampled
+            # γ = 0 posture decides the group (its sphere bounds come from one batched call)
+            lo1, ls1 = self._arm_bounds(d, s)
+            self._memo[arm_key] = self.cs.feasible(self.q[d, 0, s], (lo1, ls1), part="arm")
+            if not self._memo[arm_key]:
+                return None
         for a in range(0, len(todo), _LB_CHUNK):
             gg = todo[a:a + _LB_CHUNK]
             q, ok = self.postures(d, s, gg)
