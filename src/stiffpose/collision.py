@@ -323,6 +323,12 @@ class CollisionScene:
         order of their hull distance (a lower bound), and the search stops when
         the next bound exceeds the smallest exact distance found — the result is
         the same as computing every pair on the meshes.
+
+        >>> import stiffpose as sp
+        >>> cell = sp.load_scenario(sp.robot.data_root() / "scenarios/cells/m10ia_drilling_cell.toml")
+        >>> rep = cell.collision().report(np.zeros(6))
+        >>> rep.ok, rep.closest, round(rep.clearance, 3)
+        (True, ('link_2', 'worktable'), 0.318)
         """
         poses = self.body_poses(q)
         hull = self._objects(poses, "hull")

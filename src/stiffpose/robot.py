@@ -161,8 +161,13 @@ class Robot:
         """One in-limit solution per branch, for feasibility searches.
 
         ``T (..., 4, 4)`` → ``q (..., S, n)``, ``valid (..., S)``, ``branch (..., S)``:
-        S = 8 OPW branches (each joint at its smallest in-limit winding); for a
+        S = 8 OPW branches (each joint at the in-limit winding nearest to 0); for a
         numerical robot every solution :meth:`ik` finds.
+
+        >>> r = load_robot("fanuc_m10ia")
+        >>> q, valid, branch = r.ik_candidates(r.fk([0.1, 0.2, -0.3, 0.4, 0.5, 0.6]))
+        >>> q.shape, int(valid.sum())
+        ((8, 6), 6)
         """
         if self.opw is not None:
             q, v = kin.opw_ik_candidates(self.chain, self.opw, self._T_opw_tip, self.lower,
@@ -188,7 +193,11 @@ class Robot:
         return F[..., idx, :, :] @ L
 
     def within_limits(self, q, margin: float = 0.0) -> np.ndarray:
-        """``(..., n) -> (...)`` bool: every joint within ``[lower + margin, upper − margin]``."""
+        """``(..., n) -> (...)`` bool: every joint within ``[lower + margin, upper − margin]``.
+
+        >>> load_robot("fanuc_m10ia").within_limits([[0, 0, 0, 0, 0, 0], [0, 3.0, 0, 0, 0, 0]]).tolist()
+        [True, False]
+        """
         q = np.asarray(q, dtype=float)
         return np.all((q >= self.lower + margin) & (q <= self.upper - margin), axis=-1)
 
@@ -207,12 +216,22 @@ class Robot:
         return self._rebuild(T_flange_tcp=T)
 
     def with_base(self, T_world_base) -> "Robot":
-        """The same robot standing at ``T_world_base (4, 4) [m]`` in the world."""
+        """The same robot standing at ``T_world_base (4, 4) [m]`` in the world.
+
+        >>> from stiffpose.frames import transform
+        >>> r = load_robot("fanuc_m10ia").with_base(transform(p=[1.0, 0.0, 0.0]))
+        >>> np.round(r.fk(np.zeros(6))[:3, 3], 6) + 0.0
+        array([1.89, 0.  , 1.25])
+        """
         T = check_transform(T_world_base, "T_world_base")
         return self._rebuild(T_world_base=T)
 
     def with_stiffness(self, k, source: str = "user") -> "Robot":
-        """The same robot with joint stiffness ``k (n,) [N·m/rad]``."""
+        """The same robot with joint stiffness ``k (n,) [N·m/rad]``.
+
+        >>> load_robot("fanuc_m10ia").with_stiffness([1e7, 6e6, 6e6, 2e4, 4e4, 3e4]).stiffness[3]
+        np.float64(20000.0)
+        """
         from .checks import check_positive
         k = check_positive(k, "stiffness", (self.n,))
         return replace(self, stiffness=k, stiffness_source=source)

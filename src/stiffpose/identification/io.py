@@ -109,7 +109,14 @@ def read_measurements(path, n: int = 6) -> Measurements:
 
 
 def write_measurements(meas: Measurements, path) -> Path:
-    """Write a measurement CSV in SI units (atomically)."""
+    """Write a measurement CSV in SI units (atomically); :func:`read_measurements` reads it back.
+
+    >>> import tempfile, os
+    >>> m = Measurements(np.zeros((1, 6)), [[0, 0, -60, 0, 0, 0]], [[1e-4, 0, -1.2e-3]])
+    >>> p = write_measurements(m, os.path.join(tempfile.mkdtemp(), "m.csv"))
+    >>> read_measurements(p).deflection.tolist()
+    [[0.0001, 0.0, -0.0012]]
+    """
     n = meas.q.shape[1]
     dn = list(TRANS) + (list(ROT) if meas.rows == 6 else [])
     head = [f"q{i + 1}" for i in range(n)] + list(WRENCH) + dn

@@ -487,7 +487,14 @@ def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0
 
 def plan_postures(scene, holes, objective: str = "norm", tilt_deg: float = 0.0, progress: bool = False,
                   **kw) -> list[PostureResult]:
-    """:func:`plan_posture` for every hole, in order (with an optional progress bar)."""
+    """:func:`plan_posture` for every hole, in order (with an optional progress bar).
+
+    >>> import stiffpose as sp
+    >>> s = sp.load_scenario(sp.robot.data_root() / "scenarios/cells/m10ia_drilling_cell.toml")
+    >>> rs = plan_postures(s, [Hole([0.75, y, 0.55], [0, 0, -1]) for y in (-0.3, -0.1)])
+    >>> [r.status for r in rs]
+    ['optimal', 'optimal']
+    """
     holes = list(holes)
     it = holes
     if progress and len(holes) > 1:
