@@ -27,6 +27,19 @@ app = typer.Typer(add_completion=False, no_args_is_help=True,
 out = Console(markup=False, width=None if sys.stdout.isatty() else 150)
 err = Console(stderr=True)
 
+def _version(value: bool):
+    if value:
+        from . import __version__
+        typer.echo(f"stiffpose {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
+                                       help="Print the version and exit.")):
+    """Posture planning for stiff robot drilling (VJM stiffness model)."""
+
+
 JSON = typer.Option(False, "--json", help="Print one JSON object on stdout instead of tables.")
 OUT = typer.Option(None, "--out", help="Folder for result files (written atomically).")
 ROBOT = typer.Option("fanuc_m10ia", "--robot", help="Bundled robot name, robot .toml or .urdf path.")
