@@ -108,7 +108,7 @@ def timings(robot, repeats=20):
     qc = qc[sp.singularity_margins(robot, qc).ok()][:1000]
     wc = np.hstack([g.normal(0, 300, (len(qc), 3)), g.normal(0, 20, (len(qc), 3))])
     t = time.perf_counter()
-    d = sp.design_experiment(robot, qc, wc, 25, sigma=(5e-6, np.deg2rad(0.001)))
+    d = sp.design_experiment(robot, (qc, wc), 25, sigma=(5e-6, np.deg2rad(0.001)))
     td = time.perf_counter() - t
     print(f"  design 25 of {len(qc)} candidates: {td:.2f} s; cond {d.condition_number:.3g}; "
           f"relative se per joint " + " ".join(f"{v:.2g}" for v in d.se_rel))

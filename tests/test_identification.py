@@ -114,7 +114,7 @@ def test_design_beats_random_choice(robot):
     g = np.random.default_rng(3)
     qc = g.uniform(robot.lower, robot.upper, (150, 6))
     wc = np.hstack([g.normal(0, 300, (150, 3)), g.normal(0, 20, (150, 3))])
-    d = sp.design_experiment(robot, qc, wc, 20)
+    d = sp.design_experiment(robot, (qc, wc), 20)
     M = sp.identification.design.information(robot, qc, wc)
     rand = [np.linalg.slogdet(M[g.choice(150, 20, replace=False)].sum(0))[1] for _ in range(50)]
     assert d.logdet >= max(rand)

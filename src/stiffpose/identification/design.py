@@ -53,7 +53,7 @@ def _summary(M_sum):
     return (float(ld) if sign > 0 else -np.inf), cond, se
 
 
-def design_experiment(robot, q, wrench, m: int, sigma=(1e-4, 1e-3), rows: int = 6,
+def design_experiment(robot, candidates, m: int, sigma=(1e-4, 1e-3), rows: int = 6,
                       prior=None) -> DesignResult:
     """Choose ``m`` of ``K`` candidate (pose, wrench) tests maximising log det of the information.
 
@@ -63,7 +63,10 @@ def design_experiment(robot, q, wrench, m: int, sigma=(1e-4, 1e-3), rows: int = 
 
     Parameters
     ----------
-    q : (K, n) [rad]; wrench : (K, 6) [N, N·m] candidate tests; m : number to choose.
+    candidates : ``(q (K, n) [rad], wrench (K, 6) [N, N·m])`` or anything with ``.q`` and
+        ``.wrench`` (e.g. :class:`Measurements`) — the candidate tests
+    m : number to choose
+    sigma : (translation [m], rotation [rad]) measurement standard deviations
 
     Examples
     --------
@@ -72,12 +75,21 @@ def design_experiment(robot, q, wrench, m: int, sigma=(1e-4, 1e-3), rows: int = 
     >>> g = np.random.default_rng(0)
     >>> q = g.uniform(r.lower, r.upper, (60, 6))
     >>> w = np.hstack([g.normal(0, 300, (60, 3)), g.normal(0, 20, (60, 3))])
-    >>> d = design_experiment(r, q, w, 12)
+    >>> d = design_experiment(r, (q, w), 12)
     >>> len(d.index), bool(np.isfinite(d.logdet))
     (12, True)
     """
     import cvxpy as cp
+    if hasattr(candidates, "q") and hasattr(candidates, "wrench"):
+        q, wrench = candidates.q, candidates.wrench
+    else:
+        try:
+            q, wrench = candidates
+        except (TypeError, ValueError):
+            raise InputError("candidates: expected (q (K, n), wrench (K, 6)) or an object with .q and .wrench") from None
     q = np.asarray(q, float)
+    if q.ndim != 2 or q.shape[1] != robot.n:
+        raise InputError(f"candidates: q must have shape (K, {robot.n}), got {q.shape}")
     wrench = np.broadcast_to(np.asarray(wrench, float), (len(q), 6))
     K = len(q)
     if not 1 <= m <= K:
