@@ -44,6 +44,9 @@ JSON = typer.Option(False, "--json", help="Print one JSON object on stdout inste
 OUT = typer.Option(None, "--out", help="Folder for result files (written atomically).")
 ROBOT = typer.Option("fanuc_m10ia", "--robot", help="Bundled robot name, robot .toml or .urdf path.")
 DEG = typer.Option(False, "--deg", help="Angles in degrees (input and output).")
+QARG = typer.Argument(..., help="Joint angles q1,…,q6 (URDF convention).")
+TOOL_XYZ = typer.Option(None, help="TCP position in tool0 [m], x,y,z.")
+TOOL_RPY = typer.Option(None, help="TCP roll,pitch,yaw in tool0 (degrees with --deg).")
 
 
 def guarded(fn):
@@ -89,6 +92,13 @@ def _robot(name: str, tool_xyz: Optional[str], tool_rpy: Optional[str], deg: boo
     return r
 
 
+def _robot_q(name, tool_xyz, tool_rpy, deg, q):
+    """The robot (with its tool) and the joint vector of a command, in SI."""
+    r = _robot(name, tool_xyz, tool_rpy, deg)
+    qv = parse_vec(q, r.n, "q")
+    return r, (np.deg2rad(qv) if deg else qv)
+
+
 def _emit(result: dict, as_json: bool, outdir: Optional[Path], name: str = "result.json"):
     text = report.dumps(result)
     if outdir is not None:
@@ -112,15 +122,12 @@ def _pose_table(T: np.ndarray, deg: bool, title: str) -> Table:
 
 @app.command()
 @guarded
-def fk(q: str = typer.Argument(..., help="Joint angles q1,…,q6 (URDF convention)."),
+def fk(q: str = QARG,
        robot: str = ROBOT, deg: bool = DEG,
-       tool_xyz: Optional[str] = typer.Option(None, help="TCP position in tool0 [m], x,y,z."),
-       tool_rpy: Optional[str] = typer.Option(None, help="TCP roll,pitch,yaw in tool0."),
+       tool_xyz: Optional[str] = TOOL_XYZ, tool_rpy: Optional[str] = TOOL_RPY,
        json: bool = JSON, out_dir: Optional[Path] = OUT):
     """Forward kinematics: the TCP pose in world for joint angles q."""
-    r = _robot(robot, tool_xyz, tool_rpy, deg)
-    qv = parse_vec(q, r.n, "q")
-    qv = np.deg2rad(qv) if deg else qv
+    r, qv = _robot_q(robot, tool_xyz, tool_rpy, deg, q)
     T = r.fk(qv)
     f = np.rad2deg if deg else (lambda x: x)
     res = {"robot": r.name, "q": f(qv), "T_world_tcp": T, "xyz": T[:3, 3],
@@ -137,8 +144,7 @@ def ik(xyz: str = typer.Argument(..., help="TCP position x,y,z in world [m]."),
        rpy: Optional[str] = typer.Option(None, help="TCP orientation roll,pitch,yaw (URDF)."),
        abg: Optional[str] = typer.Option(None, help="Tool direction α,β and roll γ (method.md §5)."),
        robot: str = ROBOT, deg: bool = DEG,
-       tool_xyz: Optional[str] = typer.Option(None, help="TCP position in tool0 [m], x,y,z."),
-       tool_rpy: Optional[str] = typer.Option(None, help="TCP roll,pitch,yaw in tool0."),
+       tool_xyz: Optional[str] = TOOL_XYZ, tool_rpy: Optional[str] = TOOL_RPY,
        json: bool = JSON, out_dir: Optional[Path] = OUT):
     """Inverse kinematics: every solution inside the joint limits (all branches and windings)."""
     r = _robot(robot, tool_xyz, tool_rpy, deg)
@@ -292,18 +298,15 @@ def identify(data: Path = typer.Argument(..., help="Measurement CSV."), robot: s
 
 @app.command()
 @guarded
-def deflection(q: str = typer.Argument(..., help="Joint angles q1,…,q6 (URDF convention)."),
+def deflection(q: str = QARG,
                wrench: str = typer.Option(..., help="Load on the tool Fx,Fy,Fz,Mx,My,Mz [N, N·m], world axes."),
                robot: str = ROBOT, deg: bool = DEG,
                complementary: bool = typer.Option(False, help="Include the load-dependent K_X."),
-               tool_xyz: Optional[str] = typer.Option(None, help="TCP position in tool0 [m], x,y,z."),
-               tool_rpy: Optional[str] = typer.Option(None, help="TCP roll,pitch,yaw in tool0."),
+               tool_xyz: Optional[str] = TOOL_XYZ, tool_rpy: Optional[str] = TOOL_RPY,
                json: bool = JSON, out_dir: Optional[Path] = OUT):
     """Predicted TCP deflection (VJM model) of a posture under a load."""
     from .stiffness import deflection as _defl
-    r = _robot(robot, tool_xyz, tool_rpy, deg)
-    qv = parse_vec(q, r.n, "q")
-    qv = np.deg2rad(qv) if deg else qv
+    r, qv = _robot_q(robot, tool_xyz, tool_rpy, deg, q)
     w = parse_vec(wrench, 6, "--wrench")
     dt = _defl(r, qv, w, complementary=complementary)
     res = {"robot": r.name, "q": qv, "wrench": w, "deflection": dt, "translation_norm_m": float(np.linalg.norm(dt[:3])),
@@ -367,8 +370,7 @@ def zone(point: str = typer.Option(..., help="Point x,y,z in world [m]."), robot
                                                          "e.g. 0,0,-250,0,0,-3 for drilling."),
          step: float = typer.Option(5.0, help="Grid step [deg]."),
          objective: str = typer.Option("norm", help="norm | lateral | worst_case"),
-         tool_xyz: Optional[str] = typer.Option(None, help="TCP position in tool0 [m], x,y,z."),
-         tool_rpy: Optional[str] = typer.Option(None, help="TCP roll,pitch,yaw in tool0 [rad]."),
+         tool_xyz: Optional[str] = TOOL_XYZ, tool_rpy: Optional[str] = TOOL_RPY,
          plot: Optional[Path] = typer.Option(None, help="Figure to write (PNG)."),
          json: bool = JSON, out_dir: Optional[Path] = OUT):
     """Exact α/β dexterous zone at a point (all branches, limits, singularity margins)."""
