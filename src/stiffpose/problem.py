@@ -14,7 +14,7 @@ import numpy as np
 
 from .errors import InputError
 from .frames import abg_to_matrix, pose_error, rpy_to_matrix, transform
-from .robot import Robot, data_root, load_robot
+from .robot import Robot, data_root, load_robot  # noqa: F401  (data_root: docstring example)
 from .tomlio import numbers, read_toml, resolve
 from .units import factor
 

@@ -18,7 +18,7 @@ import numpy as np
 from . import kinematics as kin
 from .checks import check_transform
 from .errors import InputError
-from .frames import inv_transform, rot_x, rot_z, transform, xyz_rpy_to_transform
+from .frames import inv_transform, rot_x, transform, xyz_rpy_to_transform
 from .tomlio import numbers, read_toml
 from .units import factor
 

@@ -35,7 +35,7 @@ import numpy as np
 
 from .errors import InputError
 from .frames import xyz_rpy_to_transform
-from .robot import Robot, data_root, load_robot
+from .robot import Robot, data_root, load_robot  # noqa: F401  (data_root: docstring example)
 from .singularity import SingularityLimits
 from .tomlio import read_toml, resolve
 from .units import factor

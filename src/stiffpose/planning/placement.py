@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import os
 from concurrent.futures import Executor, ProcessPoolExecutor
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -30,8 +30,8 @@ import numpy as np
 from ..errors import InputError
 from ..frames import rot_z, transform
 from ..scenario import Geometry, Scenario, load_scenario
-from ..tomlio import numbers, read_toml, resolve
-from .posture import Hole, PostureResult, plan_posture
+from ..tomlio import numbers, resolve
+from .posture import Hole, plan_posture
 
 
 @dataclass(frozen=True, eq=False)
