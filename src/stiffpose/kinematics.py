@@ -556,6 +556,16 @@ def _pack(chain, T2, packed, batch, complete, solver, verify):
                        valid.reshape(batch + (M,)), complete, solver)
 
 
+def _opw_block(chain, opw, Tc, pre, post):
+    """Closed-form candidates of one block of targets in public joint coordinates, polished:
+    ``(θ (b, 8, 6), ok (b, 8))``."""
+    th, suspect = opw_ik_raw(opw, pre @ Tc @ post)
+    th += opw.offsets
+    th *= opw.sign_corrections
+    ok = _polish(chain, Tc, th, ~np.isnan(th[..., 0]), suspect)
+    return th, ok
+
+
 def opw_ik(chain: Chain, opw: OPWParameters, T_opwflange_tip: np.ndarray, lower, upper, T,
            verify: bool = False):
     """All in-limit solutions of an OPW robot. See :class:`IKSolutions`.
@@ -570,12 +580,7 @@ def opw_ik(chain: Chain, opw: OPWParameters, T_opwflange_tip: np.ndarray, lower,
     pre, post = inv_transform(chain.T_base), inv_transform(T_opwflange_tip)
     parts = []
     for a in range(0, max(len(T2), 1), CHUNK):
-        Tc = T2[a:a + CHUNK]
-        th, suspect = opw_ik_raw(opw, pre @ Tc @ post)           # (b, 8, 6)
-        th += opw.offsets
-        th *= opw.sign_corrections                              # public joint coordinates
-        ok = ~np.isnan(th[..., 0])
-        ok = _polish(chain, Tc, th, ok, suspect)
+        th, ok = _opw_block(chain, opw, T2[a:a + CHUNK], pre, post)
         sol, src, per = wind_rows(th, ok, lower, upper)
         parts.append((sol, src % 8, per))
     return _pack(chain, T2, pack_rows(parts, chain.n), batch, True, "opw", verify)
@@ -598,11 +603,7 @@ def opw_ik_candidates(chain: Chain, opw: OPWParameters, T_opwflange_tip: np.ndar
     v_out = np.empty((len(T2), 8), dtype=bool)
     for a in range(0, len(T2), CHUNK):
         Tc = T2[a:a + CHUNK]
-        th, suspect = opw_ik_raw(opw, pre @ Tc @ post)
-        th += opw.offsets
-        th *= opw.sign_corrections
-        ok = ~np.isnan(th[..., 0])
-        ok = _polish(chain, Tc, th, ok, suspect)
+        th, ok = _opw_block(chain, opw, Tc, pre, post)
         with np.errstate(invalid="ignore"):
             qn = np.pi - np.mod(np.pi - th, TWO_PI)              # (−π, π]
             qn = np.where(qn < lo - 1e-12, qn + TWO_PI, qn)
