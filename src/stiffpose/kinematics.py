@@ -190,26 +190,22 @@ def chain_fk_jacobian(chain: Chain, q):
     return T.reshape(batch + (4, 4)), J.reshape(batch + (6, chain.n))
 
 
-def chain_axes(chain: Chain, q, tcp: bool = False):
+def chain_axes(chain: Chain, q):
     """Joint axes and origins in world: ``z (..., n, 3)``, ``p (..., n, 3)`` [m].
 
     ``z_i`` is joint i's axis direction for *increasing public* q_i (sign
-    applied); ``p_i`` a point on it.  With ``tcp=True`` also the TCP
-    positions ``(..., 3)`` from the same walk.
+    applied); ``p_i`` a point on it.
     """
     q = _as_q(q, chain.n)
     batch = q.shape[:-1]
     q2 = q.reshape(-1, chain.n)
     z = np.empty((len(q2), chain.n, 3))
     p = np.empty((len(q2), chain.n, 3))
-    pt = np.empty((len(q2), 3))
     for a, qb in _blocks(q2):
-        frame, (zs, ps) = _walk(chain, qb, joints=True)
+        _, (zs, ps) = _walk(chain, qb, joints=True)
         z[a:a + len(qb)] = np.transpose(np.stack(zs), (2, 0, 1)) * chain.sign[:, None]
         p[a:a + len(qb)] = np.transpose(np.stack(ps), (2, 0, 1))
-        pt[a:a + len(qb)] = frame[3].T
-    out = (z.reshape(batch + (chain.n, 3)), p.reshape(batch + (chain.n, 3)))
-    return out + (pt.reshape(batch + (3,)),) if tcp else out
+    return z.reshape(batch + (chain.n, 3)), p.reshape(batch + (chain.n, 3))
 
 
 def chain_frames(chain: Chain, q) -> np.ndarray:

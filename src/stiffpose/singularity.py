@@ -77,24 +77,49 @@ class SingularityMargins:
                 "inv_condition": self.inv_condition.tolist()}
 
 
+def arm_measures(robot, q):
+    """TCP positions and the position-dependent measures in one blocked walk of the chain.
+
+    ``q (..., 6)`` → ``tcp (..., 3)`` [m], ``shoulder (...)`` [m], ``elbow (...)`` [rad]
+    (see :func:`singularity_margins`). The shared kernel of :func:`joint_margins`
+    and :func:`stiffpose.workspace_cloud`.
+    """
+    if robot.n != 6:
+        raise InputError(f"robot {robot.name!r}: singularity measures need 6 joints, it has {robot.n}")
+    q = np.asarray(q, float)
+    batch = q.shape[:-1]
+    q2 = np.nan_to_num(q.reshape(-1, 6))
+    N = len(q2)
+    tcp = np.empty((N, 3))
+    shoulder = np.empty(N)
+    elbow = np.empty(N)
+    sg = robot.chain.sign
+    for a in range(0, N, kin.CHUNK):             # blocks keep the temporaries in cache
+        qb = q2[a:a + kin.CHUNK]
+        frame, (zs, ps) = kin._walk(robot.chain, qb, joints=True)
+        tcp[a:a + len(qb)] = frame[3].T
+        wc, p1, p2, p3 = ps[4], ps[0], ps[1], ps[2]   # ps[4]: a point of the J5 axis, the wrist centre
+        z1 = zs[0] * sg[0]
+        d = wc - p1
+        h = d - (d[0] * z1[0] + d[1] * z1[1] + d[2] * z1[2]) * z1
+        shoulder[a:a + len(qb)] = np.sqrt(h[0] ** 2 + h[1] ** 2 + h[2] ** 2)
+        u, v = p2 - p3, wc - p3
+        cx = u[1] * v[2] - u[2] * v[1]
+        cy = u[2] * v[0] - u[0] * v[2]
+        cz = u[0] * v[1] - u[1] * v[0]
+        elbow[a:a + len(qb)] = np.arctan2(np.sqrt(cx * cx + cy * cy + cz * cz),
+                                          u[0] * v[0] + u[1] * v[1] + u[2] * v[2])
+    return tcp.reshape(batch + (3,)), shoulder.reshape(batch), elbow.reshape(batch)
+
+
 def joint_margins(robot, q):
     """The per-type measures only (no Jacobian): ``(wrist, shoulder, elbow)``, each ``(...)``.
 
     The fast path for large searches; see :func:`singularity_margins`.
     """
-    if robot.n != 6:
-        raise InputError(f"robot {robot.name!r}: singularity measures need 6 joints, it has {robot.n}")
     q = check_array(q, "q", (6,), finite=False)
-    z, p = kin.chain_axes(robot.chain, np.nan_to_num(q))
-    wrist = np.abs(np.sin(q[..., 4]))
-    wc = p[..., 4, :]                          # a point of the J5 axis: the wrist centre
-    d = wc - p[..., 0, :]
-    z1 = z[..., 0, :]
-    shoulder = np.linalg.norm(d - np.sum(d * z1, axis=-1, keepdims=True) * z1, axis=-1)
-    u = p[..., 1, :] - p[..., 2, :]
-    v = wc - p[..., 2, :]
-    elbow = np.arctan2(np.linalg.norm(np.cross(u, v), axis=-1), np.sum(u * v, axis=-1))
-    return wrist, shoulder, elbow
+    _, shoulder, elbow = arm_measures(robot, q)
+    return np.abs(np.sin(q[..., 4])), shoulder, elbow
 
 
 def margins_ok(wrist, shoulder, elbow, limits: "SingularityLimits" = None) -> np.ndarray:

@@ -7,9 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import kinematics as kin
 from .errors import InputError
-from .singularity import SingularityLimits, margins_ok
+from .singularity import SingularityLimits, arm_measures, margins_ok
 
 
 def thesis_grid() -> np.ndarray:
@@ -81,27 +80,7 @@ def workspace_cloud(robot, samples: int = 100_000, method: str = "random", rng=N
     ((1000, 3), True)
     """
     q = joint_samples(robot, samples, method, rng)
-    N = len(q)
-    tcp = np.empty((N, 3))
-    shoulder = np.empty(N)
-    elbow = np.empty(N)
-    sg = robot.chain.sign
-    for a in range(0, N, kin.CHUNK):             # blocks keep the temporaries in cache
-        qb = q[a:a + kin.CHUNK]
-        frame, (zs, ps) = kin._walk(robot.chain, qb, joints=True)
-        tcp[a:a + len(qb)] = frame[3].T
-        wc, p1, p2, p3 = ps[4], ps[0], ps[1], ps[2]
-        z1 = zs[0] * sg[0]
-        d = wc - p1
-        dz = d[0] * z1[0] + d[1] * z1[1] + d[2] * z1[2]
-        h = d - dz * z1
-        shoulder[a:a + len(qb)] = np.sqrt(h[0] ** 2 + h[1] ** 2 + h[2] ** 2)
-        u, v = p2 - p3, wc - p3
-        cx = u[1] * v[2] - u[2] * v[1]
-        cy = u[2] * v[0] - u[0] * v[2]
-        cz = u[0] * v[1] - u[1] * v[0]
-        elbow[a:a + len(qb)] = np.arctan2(np.sqrt(cx * cx + cy * cy + cz * cz),
-                                          u[0] * v[0] + u[1] * v[1] + u[2] * v[2])
+    tcp, shoulder, elbow = arm_measures(robot, q)
     wrist = np.abs(np.sin(q[:, 4]))
     sing = ~margins_ok(wrist, shoulder, elbow, limits)
     return WorkspaceCloud(q, tcp, wrist, shoulder, elbow, sing)
