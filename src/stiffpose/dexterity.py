@@ -57,6 +57,18 @@ def deflection_objective(dt, d, wrench_world, C=None, objective: str = "norm") -
     raise InputError(f"objective: expected one of {', '.join(OBJECTIVES)}, got {objective!r}")
 
 
+def predicted_objective(robot, q, d, w, objective: str = "norm"):
+    """Objective [m] and deflection twist of postures under their loads, batched.
+
+    ``q (..., n)``, tool axes ``d (..., 3)``, wrenches ``w (..., 6)`` in world →
+    ``(objective (...), dt (..., 6))`` with ``dt = J K⁻¹ Jᵀ w``.
+    """
+    J = robot.jacobian(q)
+    C = (J / robot.require_stiffness()) @ np.swapaxes(J, -1, -2)
+    dt = np.einsum("...ab,...b->...a", C, w)
+    return deflection_objective(dt, d, w, C, objective), dt
+
+
 @dataclass(frozen=True, eq=False)
 class ThesisZone:
     """The dissertation's closed-form estimate (eqs. 6-2 to 6-11).
@@ -183,11 +195,7 @@ def evaluate_directions(robot, point, alpha, beta, gamma, wrench=None, limits=No
     if wrench is not None and feas.any():
         Rf = np.repeat(R.reshape(-1, 3, 3), S, axis=0).reshape(K, S, 3, 3)[feas]
         ww = tool_wrench(Rf, wrench)
-        J = robot.jacobian(q[feas])
-        kk = robot.require_stiffness()
-        C = (J / kk) @ np.swapaxes(J, -1, -2)
-        dt = np.einsum("...ab,...b->...a", C, ww)
-        obj[feas] = deflection_objective(dt, Rf[..., :, 2], ww, C, objective)
+        obj[feas] = predicted_objective(robot, q[feas], Rf[..., :, 2], ww, objective)[0]
     return (q.reshape(shape + (S, robot.n)), feas.reshape(shape + (S,)),
             np.asarray(branch).reshape(shape + (S,)), obj.reshape(shape + (S,)))
 

@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..checks import check_array
-from ..dexterity import OBJECTIVES, deflection_objective, on_axis_tool
+from ..dexterity import OBJECTIVES, on_axis_tool, predicted_objective
 from ..errors import InputError
 from ..frames import abg_to_matrix, matrix_to_abg, rot_z, transform
 from ..kinematics import BRANCH_NAMES
@@ -197,12 +197,8 @@ class _Search:
         self.obj = np.full((D, G, S), np.inf)
         if feas.any():
             d_all = np.broadcast_to(dirs[:, None, None, :], (D, G, S, 3))[feas]
-            w = self.hole.wrench(d_all)
-            J = self.robot.jacobian(self.q[feas])
-            k = self.robot.require_stiffness()
-            C = (J / k) @ np.swapaxes(J, -1, -2)
-            dt = np.einsum("...ab,...b->...a", C, w)
-            self.obj[feas] = deflection_objective(dt, d_all, w, C, objective)
+            self.obj[feas] = predicted_objective(self.robot, self.q[feas], d_all, self.hole.wrench(d_all),
+                                                 objective)[0]
         self._memo: dict = {}
 
     def _arm_bounds(self, d: int, s: int):
@@ -456,10 +452,7 @@ def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0
             chk = _verify(scene, hole, qr, n_ref if hole.axis is not None else None, cos_tilt)
             if chk is not None and _branch_of(robot, qr) == br0:
                 d_r = chk[0][:3, 2]
-                w = hole.wrench(d_r)
-                J = robot.jacobian(qr)
-                C = (J / robot.require_stiffness()) @ J.T
-                o_r = float(deflection_objective(C @ w, d_r, w, C, objective))
+                o_r = float(predicted_objective(robot, qr, d_r, hole.wrench(d_r), objective)[0])
                 if o_r < obj * (1 - 1e-9):
                     q, obj, refined = qr, o_r, True
     chk = _verify(scene, hole, q, n_ref if hole.axis is not None else None, cos_tilt)
@@ -468,11 +461,8 @@ def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0
                              baselines=baselines, tilt_deg=float(tilt_deg), candidates=n_cand)
     T, rep, (w_, s_, e_) = chk
     d = T[:3, 2]
-    w = hole.wrench(d)
-    J = robot.jacobian(q)
-    C = (J / robot.require_stiffness()) @ J.T
-    dt = C @ w
-    obj = float(deflection_objective(dt, d, w, C, objective))
+    obj, dt = predicted_objective(robot, q, d, hole.wrench(d), objective)
+    obj = float(obj)
     br = int(sr.branch[di, 0, s])
     return PostureResult(
         "optimal", "", hole, objective, q=q, objective=obj, deflection=dt, clearance=rep.clearance,
