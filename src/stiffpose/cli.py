@@ -405,7 +405,7 @@ def _posture_table(results, title: str) -> Table:
     t = Table(title=title)
     for c, j in (("hole", "left"), ("status", "left"), ("branch", "left"), ("γ [deg]", "right"),
                  ("q [deg]", "left"), ("deflection [µm]", "right"), ("vs fixed γ", "right"),
-                 ("vs 20° search", "right"), ("clearance [mm]", "right")):
+                 ("vs 20° search", "right"), ("clearance [mm]", "right"), ("closest pair", "left")):
         t.add_column(c, justify=j)
 
     def pct(g):
@@ -413,11 +413,12 @@ def _posture_table(results, title: str) -> Table:
 
     for r in results:
         if r.status != "optimal":
-            t.add_row(r.hole.name, "infeasible", r.reason, "", "", "", "", "", "")
+            t.add_row(r.hole.name, "infeasible", r.reason, "", "", "", "", "", "", "")
             continue
         t.add_row(r.hole.name, "optimal", r.branch_name, f"{np.rad2deg(r.gamma) + 0.0:.1f}",
                   " ".join(f"{v:.0f}" for v in np.rad2deg(r.q) + 0.0), f"{r.objective * 1e6:.2f}",
-                  pct(r.gain("fixed_gamma")), pct(r.gain("coarse_20deg")), f"{r.clearance * 1e3:.1f}")
+                  pct(r.gain("fixed_gamma")), pct(r.gain("coarse_20deg")), f"{r.clearance * 1e3:.1f}",
+                  " ↔ ".join(r.closest))
     t.caption = "vs …: reduction of the predicted deflection against that baseline"
     return t
 

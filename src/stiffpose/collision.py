@@ -3,8 +3,10 @@
 Bodies: the robot's link meshes placed by FK (base_link, link_1 … link_6),
 the tool geometry on tool0 (counted with link_6), and the cell's obstacles.
 
-* clearance: the minimum distance between the *moving* bodies (link_2 …
-  link_6 and the tool) and the obstacles; it must be ≥ the cell's clearance;
+* clearance: the minimum distance between every body that moves with a joint
+  (link_1 … link_6 and the tool) and every obstacle; it must be ≥ the cell's
+  clearance (the base does not move and is not held to it: a floor it stands
+  on is an obstacle too);
 * self-collision: bodies two or more apart in the chain base_link, link_1 …
   link_6 must not touch.
 
@@ -24,10 +26,11 @@ exact meshes verify every returned answer (:meth:`CollisionScene.report`).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
+
+from .threadlocal import per_thread
 
 #: spheres per body for the batched broad phase
 SLABS = 4
@@ -35,7 +38,7 @@ SLABS = 4
 ADJACENT = 2
 
 
-@lru_cache(maxsize=64)
+@per_thread(maxsize=64)
 def _load_mesh(path: str):
     import trimesh
     m = trimesh.load(path, force="mesh")
@@ -125,10 +128,10 @@ def _fcl_convex(h):
     return fcl.Convex(np.asarray(h.vertices, float), len(h.faces), faces)
 
 
-@lru_cache(maxsize=256)
+@per_thread(maxsize=256)
 def _geometry(size: tuple | None, mesh: str | None):
-    """FCL geometries (hull, exact) and covering spheres of a box or a mesh file, cached per
-    process: FCL geometries are shared by every CollisionObject that uses them."""
+    """FCL geometries (hull, exact) and covering spheres of a box or a mesh file, memoised per
+    thread: FCL geometries are shared by the CollisionObjects of that thread's scenes."""
     import fcl
     if size is not None:
         box = fcl.Box(*size)
@@ -190,30 +193,32 @@ class CollisionScene:
         for b in self.static:
             self._static_obj.append(fcl.CollisionObject(b.exact, _transform(b.T_local)))
         self._static_hull = [fcl.CollisionObject(b.hull, _transform(b.T_local)) for b in self.static]
-        moving = [i for i, b in enumerate(self.bodies) if b.link >= 2]
+        moving = [i for i, b in enumerate(self.bodies) if b.link >= 1]
         self.obstacle_pairs = [(i, j) for i in moving for j in range(len(self.static))]
         self.self_pairs = [(i, j) for i in range(len(self.bodies)) for j in range(i + 1, len(self.bodies))
                            if abs(self.bodies[i].link - self.bodies[j].link) >= ADJACENT]
         # static sphere centres in world
         self._sc = [b.T_local[:3, :3] @ b.centres.T + b.T_local[:3, 3:4] for b in self.static]
+        # everything the batched queries need is built here, once: a scene is immutable
+        # after construction and safe to query from several threads
+        r = robot
+        T_tool0 = r.chain.F[-1] @ r.T_last_flange
+        self._frame_of = np.array([r.meshes[b.mesh_index].body if b.mesh_index >= 0 else r.n
+                                   for b in self.bodies], dtype=int)
+        self._place = np.stack([(r.meshes[b.mesh_index].T_body_mesh if b.mesh_index >= 0 else T_tool0)
+                                @ b.T_local for b in self.bodies]) if self.bodies else np.zeros((0, 4, 4))
+        self._prepare_bounds()
 
     # ------------------------------------------------------------------ poses
     def body_poses(self, q) -> np.ndarray:
         """World poses of every robot/tool body, ``(..., 6) -> (..., B, 4, 4)``."""
         q = np.asarray(q, float)
-        if not hasattr(self, "_place"):
-            r = self.robot
-            T_tool0 = r.chain.F[-1] @ r.T_last_flange
-            self._frame_of = np.array([r.meshes[b.mesh_index].body if b.mesh_index >= 0 else r.n
-                                       for b in self.bodies])
-            self._place = np.stack([(r.meshes[b.mesh_index].T_body_mesh if b.mesh_index >= 0 else T_tool0)
-                                    @ b.T_local for b in self.bodies])
         F = self.robot.body_frames(q)                                      # (..., n + 1, 4, 4)
         return F[..., self._frame_of, :, :] @ self._place
 
     # ------------------------------------------------------------------ broad phase
     def _prepare_bounds(self):
-        """Stacked sphere data for the vectorised bounds (built once)."""
+        """Stacked sphere data for the vectorised bounds (built once, in the constructor)."""
         ks = [len(b.radii) for b in self.bodies]
         self._seg = np.concatenate([[0], np.cumsum(ks)[:-1]])
         self._owner = np.repeat(np.arange(len(self.bodies)), ks)
@@ -242,8 +247,6 @@ class CollisionScene:
         Returns ``(obstacle (N, P_o), self (N, P_s))`` [m]; the true distance of a
         pair is never below its bound.
         """
-        if not hasattr(self, "_seg"):
-            self._prepare_bounds()
         P = self.body_poses(q)                                           # (N, B, 4, 4)
         N, B = P.shape[:2]
         Po = P[:, self._owner]                                           # (N, K, 4, 4)
@@ -268,6 +271,30 @@ class CollisionScene:
         else:
             lb_s = np.zeros((N, 0))
         return lb_o, lb_s
+
+    def fixed_overlap(self, geometry) -> str | None:
+        """Name of the first body that never moves (the robot base, a static obstacle) that
+        ``geometry`` (a box or mesh :class:`stiffpose.scenario.Geometry` in world) overlaps, or None.
+
+        >>> import stiffpose as sp
+        >>> from stiffpose.scenario import Geometry
+        >>> cs = sp.load_scenario(sp.robot.data_root() / "scenarios/cells/m10ia_open_cell.toml").collision()
+        >>> cs.fixed_overlap(Geometry("box", np.eye(4), size=np.array([0.1, 0.1, 0.1])))
+        'base_link'
+        """
+        import fcl
+        g = make_body(geometry.name, -1, -1, geometry.T, geometry.size, geometry.mesh)
+        obj = fcl.CollisionObject(g.exact, _transform(g.T_local))
+        poses = self.body_poses(np.zeros(self.robot.n))
+        req = fcl.CollisionRequest
+        for i, b in enumerate(self.bodies):
+            if b.link == 0 and fcl.collide(fcl.CollisionObject(b.exact, _transform(poses[i])), obj, req(),
+                                           fcl.CollisionResult()):
+                return b.name
+        for s, so in zip(self.static, self._static_obj):
+            if fcl.collide(so, obj, req(), fcl.CollisionResult()):
+                return s.name
+        return None
 
     # ------------------------------------------------------------------ narrow phase
     def _objects(self, poses, kind: str):
@@ -328,7 +355,7 @@ class CollisionScene:
         >>> cell = sp.load_scenario(sp.robot.data_root() / "scenarios/cells/m10ia_drilling_cell.toml")
         >>> rep = cell.collision().report(np.zeros(6))
         >>> rep.ok, rep.closest, round(rep.clearance, 3)
-        (True, ('link_2', 'worktable'), 0.318)
+        (True, ('link_1', 'floor'), 0.278)
         """
         poses = self.body_poses(q)
         hull = self._objects(poses, "hull")

@@ -28,6 +28,7 @@ Every field is validated; errors name the file, the field and what was expected.
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -39,6 +40,9 @@ from .robot import Robot, data_root, load_robot  # noqa: F401  (data_root: docst
 from .singularity import SingularityLimits
 from .tomlio import read_toml, resolve
 from .units import factor
+
+#: serialises the first build of a cell's collision scene (the scene itself is immutable)
+_BUILD = threading.Lock()
 
 
 @dataclass(frozen=True, eq=False)
@@ -83,12 +87,16 @@ class Scenario:
         return replace(self, obstacles=tuple(self.obstacles) + tuple(extra))
 
     def collision(self):
-        """The (cached) :class:`stiffpose.collision.CollisionScene` of this cell."""
+        """The :class:`stiffpose.collision.CollisionScene` of this cell: built on first use (once,
+        even when several threads ask at the same time), immutable afterwards."""
         cs = self.__dict__.get("_collision")
         if cs is None:
-            from .collision import CollisionScene
-            cs = CollisionScene(self.robot, self.tool, self.obstacles, self.clearance)
-            object.__setattr__(self, "_collision", cs)
+            with _BUILD:
+                cs = self.__dict__.get("_collision")
+                if cs is None:
+                    from .collision import CollisionScene
+                    cs = CollisionScene(self.robot, self.tool, self.obstacles, self.clearance)
+                    object.__setattr__(self, "_collision", cs)
         return cs
 
 

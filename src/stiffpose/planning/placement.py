@@ -169,23 +169,16 @@ def load_problem(path):
 
 # --------------------------------------------------------------------------- evaluation
 def _overlap_reason(problem: PlacementProblem, pose) -> str:
-    """'' if the table stands clear of the robot base and the fixed obstacles, else why."""
-    import fcl
-    from ..collision import _transform, make_body
-    g = problem.table_geometry(pose, shrink=1e-3)
-    tb = make_body("worktable", -1, -1, g.T, g.size)
-    to = fcl.CollisionObject(tb.exact, _transform(g.T))
-    cs = problem.scenario.collision()
-    poses = cs.body_poses(np.zeros(problem.scenario.robot.n))
-    for i, b in enumerate(cs.bodies):
-        if b.link == 0:
-            o = fcl.CollisionObject(b.exact, _transform(poses[i]))
-            if fcl.collide(o, to, fcl.CollisionRequest(), fcl.CollisionResult()):
-                return "the table overlaps the robot base"
-    for s, so in zip(cs.static, cs._static_obj):
-        if fcl.collide(so, to, fcl.CollisionRequest(), fcl.CollisionResult()):
-            return f"the table overlaps {s.name!r}"
-    return ""
+    """'' if the table stands clear of the robot's base and the fixed obstacles, else why.
+
+    Only bodies that never move are tested here; link_1 … link_6 and the tool
+    are held to the clearance against the table by every hole's posture check
+    (the same rule as for every other obstacle).
+    """
+    hit = problem.scenario.collision().fixed_overlap(problem.table_geometry(pose, shrink=1e-3))
+    if hit is None:
+        return ""
+    return "the table overlaps the robot base" if hit == "base_link" else f"the table overlaps {hit!r}"
 
 
 def evaluate_placement(problem: PlacementProblem, pose, baselines: bool = False):

@@ -103,7 +103,9 @@ class PostureResult:
     status : "optimal" or "infeasible"; reason : why not (out of reach,
     outside the joint limits, only singular, only colliding) or "";
     q : (6,) [rad]; objective [m]; deflection : (6,) [m, rad] predicted TCP
-    twist; clearance [m] exact; margins : dict; branch : int (name in
+    twist; clearance [m] exact, between the closest pair ``closest`` =
+    (moving body, obstacle) — every body that moves (link_1 … link_6, the
+    tool) is held to the cell's clearance; margins : dict; branch : int (name in
     branch_name); gamma [rad]; axis : (3,) the tool axis used; tilt_deg;
     baselines : {"fixed_gamma": objective or None, "coarse_20deg": …};
     refined : IPOPT improved the sampled answer; refine_status; candidates :
@@ -118,6 +120,7 @@ class PostureResult:
     objective: float | None = None
     deflection: np.ndarray | None = None
     clearance: float | None = None
+    closest: tuple = ()
     margins: dict = field(default_factory=dict)
     branch: int = -1
     branch_name: str = ""
@@ -139,7 +142,9 @@ class PostureResult:
     def to_dict(self) -> dict:
         return {"hole": self.hole.to_dict(), "status": self.status, "reason": self.reason,
                 "objective_name": self.objective_name, "objective_m": self.objective, "q": self.q,
-                "deflection": self.deflection, "clearance_m": self.clearance, "margins": self.margins,
+                "deflection": self.deflection, "clearance_m": self.clearance,
+                "closest_pair": {"body": self.closest[0], "obstacle": self.closest[1]} if self.closest else None,
+                "margins": self.margins,
                 "branch": self.branch, "branch_name": self.branch_name,
                 "gamma_deg": None if self.gamma is None else float(np.rad2deg(self.gamma)),
                 "axis": self.axis, "tilt_deg": self.tilt_deg, "baselines_m": self.baselines,
@@ -466,9 +471,10 @@ def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0
     br = int(sr.branch[di, 0, s])
     return PostureResult(
         "optimal", "", hole, objective, q=q, objective=obj, deflection=dt, clearance=rep.clearance,
+        closest=tuple(rep.closest),
         margins={"wrist_deg": float(np.rad2deg(np.arcsin(min(1.0, w_)))), "shoulder_m": float(s_),
                  "elbow_deg": float(np.rad2deg(e_)), "self_distance_m": rep.self_distance,
-                 "closest_obstacle": list(rep.closest)},
+                 "self_pair": list(rep.self_pair)},
         branch=br, branch_name=BRANCH_NAMES[br] if br >= 0 else "numeric",
         gamma=float(matrix_to_abg(T[:3, :3])[2]), axis=d,
         tilt_deg=float(np.rad2deg(np.arccos(np.clip(d @ n_ref, -1, 1)))) if hole.axis is not None else 0.0,

@@ -1,0 +1,47 @@
+"""Per-thread memoisation: the package's only caches.
+
+Solvers with mutable state (a CasADi/IPOPT ``nlpsol``, a cvxpy problem with
+Parameters) and FCL geometry are expensive to build and not safe to share
+between threads.  :func:`per_thread` memoises a builder separately in every
+thread, so concurrent calls never touch each other's objects while one
+thread re-uses what it built.  There is no module-level mutable cache shared
+between threads anywhere in stiffpose (``tests/test_threads.py``).
+"""
+
+from __future__ import annotations
+
+import functools
+import threading
+
+
+def per_thread(maxsize: int = 64):
+    """Decorator: memoise ``fn(*args)`` (hashable args) per thread, at most ``maxsize`` entries
+    per thread (oldest dropped first).
+
+    >>> @per_thread()
+    ... def build(n):
+    ...     return [0] * n          # a mutable object: each thread gets its own
+    >>> build(3) is build(3)
+    True
+    """
+    def deco(fn):
+        local = threading.local()
+
+        @functools.wraps(fn)
+        def wrapper(*args):
+            memo = getattr(local, "memo", None)
+            if memo is None:
+                memo = local.memo = {}
+            try:
+                return memo[args]
+            except KeyError:
+                pass
+            value = fn(*args)
+            if len(memo) >= maxsize:
+                memo.pop(next(iter(memo)))
+            memo[args] = value
+            return value
+
+        wrapper.cache_clear = lambda: getattr(local, "memo", {}).clear()
+        return wrapper
+    return deco

@@ -1,0 +1,149 @@
+"""Independent truths for the tests: nothing here imports stiffpose.
+
+* URDF forward kinematics written from the XML (every link frame, the tool0 frame);
+* the cell file read with tomllib (tool boxes on tool0, obstacle boxes in world);
+* python-fcl distances between the URDF meshes placed by that FK, the tool boxes and
+  the obstacles — every moving body (link_1 … link_6 and the tool) against every obstacle.
+"""
+
+from __future__ import annotations
+
+import tomllib
+import xml.etree.ElementTree as ET
+from functools import lru_cache
+from pathlib import Path
+
+import fcl
+import numpy as np
+import trimesh
+
+ROOT = Path(__file__).resolve().parents[1]
+URDF = ROOT / "scenarios/robots/fanuc_m10ia/m10ia.urdf"
+
+
+def _rpy(r, p, y):
+    cr, sr, cp, sp_, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    return np.array([[cy * cp, cy * sp_ * sr - sy * cr, cy * sp_ * cr + sy * sr],
+                     [sy * cp, sy * sp_ * sr + cy * cr, sy * sp_ * cr - cy * sr],
+                     [-sp_, cp * sr, cp * cr]])
+
+
+def _T(xyz, rpy):
+    T = np.eye(4)
+    T[:3, :3] = _rpy(*rpy)
+    T[:3, 3] = xyz
+    return T
+
+
+def _axis_angle(u, a):
+    u = np.asarray(u, float) / np.linalg.norm(u)
+    K = np.array([[0, -u[2], u[1]], [u[2], 0, -u[0]], [-u[1], u[0], 0]])
+    T = np.eye(4)
+    T[:3, :3] = np.eye(3) + np.sin(a) * K + (1 - np.cos(a)) * K @ K
+    return T
+
+
+@lru_cache(maxsize=4)
+def urdf_model(path: str = str(URDF)):
+    root = ET.parse(path).getroot()
+    joints = []
+    for j in root.findall("joint"):
+        o = j.find("origin")
+        xyz = [float(v) for v in o.get("xyz", "0 0 0").split()] if o is not None else [0, 0, 0]
+        rpy = [float(v) for v in o.get("rpy", "0 0 0").split()] if o is not None else [0, 0, 0]
+        ax = j.find("axis")
+        axis = [float(v) for v in ax.get("xyz").split()] if ax is not None else [1, 0, 0]
+        joints.append(dict(name=j.get("name"), type=j.get("type"), parent=j.find("parent").get("link"),
+                           child=j.find("child").get("link"), T=_T(xyz, rpy), axis=axis))
+    meshes = {}
+    for lk in root.findall("link"):
+        c = lk.find("collision/geometry/mesh")
+        if c is not None:
+            meshes[lk.get("name")] = Path(path).parent / c.get("filename")
+    return joints, meshes
+
+
+def link_poses(q, path: str = str(URDF)) -> dict:
+    """World pose of every URDF link for joint vector q (revolute joints in file order)."""
+    joints, _ = urdf_model(path)
+    poses = {"base_link": np.eye(4)}
+    qi = iter(np.asarray(q, float))
+    pending = list(joints)
+    while pending:
+        for j in list(pending):
+            if j["parent"] in poses:
+                T = poses[j["parent"]] @ j["T"]
+                if j["type"] == "revolute":
+                    T = T @ _axis_angle(j["axis"], next(qi))
+                poses[j["child"]] = T
+                pending.remove(j)
+    return poses
+
+
+@lru_cache(maxsize=16)
+def _bvh(path: str):
+    m = trimesh.load(path, force="mesh")
+    b = fcl.BVHModel()
+    b.beginModel(len(m.vertices), len(m.faces))
+    b.addSubModel(np.asarray(m.vertices, float), np.asarray(m.faces, np.int64))
+    b.endModel()
+    return b
+
+
+def _obj(geom, T):
+    return fcl.CollisionObject(geom, fcl.Transform(np.ascontiguousarray(T[:3, :3]), np.ascontiguousarray(T[:3, 3])))
+
+
+def _dist(a, b) -> float:
+    return max(float(fcl.distance(a, b, fcl.DistanceRequest(), fcl.DistanceResult())), 0.0)
+
+
+def read_cell(path, extra_boxes=()):
+    """Tool boxes (in tool0) and obstacle boxes (in world) of a cell file, in metres."""
+    doc = tomllib.loads(Path(path).read_text())
+    tool = [(b.get("name", "tool"), np.asarray(b["size"], float), _T(b.get("xyz", [0, 0, 0]), b.get("rpy", [0, 0, 0])))
+            for b in doc.get("tool", {}).get("boxes", [])]
+    obs = [(o.get("name", "obstacle"), np.asarray(o["size"], float), _T(o.get("xyz", [0, 0, 0]), o.get("rpy", [0, 0, 0])))
+           for o in doc.get("obstacles", [])]
+    return tool, obs + list(extra_boxes)
+
+
+def body_obstacle_distances(q, cell_path, extra_boxes=()) -> dict:
+    """Exact distance of every moving body (link_1 … link_6, tool boxes) to every obstacle.
+
+    ``extra_boxes``: (name, size (3,), T_world_box) tuples added to the cell's obstacles.
+    Returns {(body, obstacle): distance [m]}.
+    """
+    tool, obs = read_cell(cell_path, extra_boxes)
+    _, meshes = urdf_model()
+    P = link_poses(q)
+    bodies = [(ln, _obj(_bvh(str(meshes[ln])), P[ln])) for ln in meshes if ln != "base_link"]
+    for name, size, T in tool:
+        bodies.append((name, _obj(fcl.Box(*size), P["tool0"] @ T)))
+    out = {}
+    for bn, bo in bodies:
+        for on, size, T in obs:
+            out[(bn, on)] = _dist(bo, _obj(fcl.Box(*size), T))
+    return out
+
+
+def self_distances(q, cell_path) -> dict:
+    """Exact distances between robot bodies two or more apart in the chain (tool counts as link_6)."""
+    tool, _ = read_cell(cell_path)
+    _, meshes = urdf_model()
+    P = link_poses(q)
+    order = ["base_link", "link_1", "link_2", "link_3", "link_4", "link_5", "link_6"]
+    bodies = [(ln, i, _obj(_bvh(str(meshes[ln])), P[ln])) for i, ln in enumerate(order)]
+    for name, size, T in tool:
+        bodies.append((name, 6, _obj(fcl.Box(*size), P["tool0"] @ T)))
+    out = {}
+    for a in range(len(bodies)):
+        for b in range(a + 1, len(bodies)):
+            if abs(bodies[a][1] - bodies[b][1]) >= 2:
+                out[(bodies[a][0], bodies[b][0])] = _dist(bodies[a][2], bodies[b][2])
+    return out
+
+
+def tcp_pose(q, tcp_xyz=(0.0, 0.0, 0.0)):
+    """World pose of the TCP at ``tcp_xyz`` in tool0."""
+    return link_poses(q)["tool0"] @ _T(tcp_xyz, (0, 0, 0))
