@@ -133,7 +133,7 @@ def _table(d: dict, key: str, where: str) -> dict:
     return v
 
 
-_KNOWN = {"robot", "tool", "obstacles", "limits", "length_unit", "angle_unit", "name", "description"}
+_KNOWN = frozenset({"robot", "tool", "obstacles", "limits", "length_unit", "angle_unit", "name", "description"})
 
 
 def _geometry(g: dict, where: str, path: Path, lu: float, au: float) -> Geometry:

@@ -14,9 +14,9 @@ import functools
 import threading
 
 
-def per_thread(maxsize: int = 64):
-    """Decorator: memoise ``fn(*args)`` (hashable args) per thread, at most ``maxsize`` entries
-    per thread (oldest dropped first).
+def per_thread(maxsize: int = 64, key=None):
+    """Decorator: memoise ``fn(*args)`` per thread, at most ``maxsize`` entries per thread
+    (oldest dropped first).  The memo key is ``args`` (hashable) or ``key(*args)``.
 
     >>> @per_thread()
     ... def build(n):
@@ -32,14 +32,15 @@ def per_thread(maxsize: int = 64):
             memo = getattr(local, "memo", None)
             if memo is None:
                 memo = local.memo = {}
+            k = args if key is None else key(*args)
             try:
-                return memo[args]
+                return memo[k]
             except KeyError:
                 pass
             value = fn(*args)
             if len(memo) >= maxsize:
                 memo.pop(next(iter(memo)))
-            memo[args] = value
+            memo[k] = value
             return value
 
         wrapper.cache_clear = lambda: getattr(local, "memo", {}).clear()

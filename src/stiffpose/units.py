@@ -9,13 +9,14 @@
 from __future__ import annotations
 
 import math
+from types import MappingProxyType
 
 import numpy as np
 
 from .errors import InputError
 
 #: factor that turns a value in the unit into SI (m, rad, N, N·m)
-FACTORS = {
+FACTORS = MappingProxyType({
     "m": 1.0, "mm": 1e-3, "cm": 1e-2, "um": 1e-6, "µm": 1e-6,
     "rad": 1.0, "deg": math.pi / 180.0,
     "n": 1.0, "kn": 1e3,
@@ -23,7 +24,7 @@ FACTORS = {
     "n*m/rad": 1.0, "n.m/rad": 1.0, "n·m/rad": 1.0, "nm/rad": 1.0,
     "mn*m/rad": 1e6, "mn.m/rad": 1e6, "mn·m/rad": 1e6, "mnm/rad": 1e6,
     "kn*m/rad": 1e3, "kn.m/rad": 1e3, "kn·m/rad": 1e3, "knm/rad": 1e3,
-}
+})
 
 
 def factor(unit: str, where: str = "unit") -> float:

@@ -26,6 +26,7 @@ from ..checks import check_positive
 from ..errors import InputError, SolverError
 from .io import Measurements
 from .model import observation_matrix
+from ..threadlocal import per_thread
 
 METHODS = ("mp", "wls", "bounded", "ridge")
 #: σ assumed when measurements carry none: 0.1 mm and 1 mrad
@@ -103,32 +104,35 @@ def _gcv_lambda(Bt: np.ndarray, y: np.ndarray, grid=None) -> float:
     return float(grid[int(np.argmin(score))])
 
 
-class _QP:
-    """A cvxpy problem built once per shape, re-solved with new Parameter values."""
-
-    _cache: dict = {}
-
-    @classmethod
-    def get(cls, N: int, n: int):
-        key = (N, n)
-        if key not in cls._cache:
-            import cvxpy as cp
-            z = cp.Variable(n)
-            Bp = cp.Parameter((N, n))
-            cp_ = cp.Parameter(N)
-            lam = cp.Parameter(nonneg=True)
-            lo = cp.Parameter(n)
-            hi = cp.Parameter(n)
-            obj = cp.sum_squares(Bp @ z - cp_) + lam * cp.sum_squares(z - 1.0)
-            prob = cp.Problem(cp.Minimize(obj), [z >= lo, z <= hi])
-            cls._cache[key] = (prob, z, Bp, cp_, lam, lo, hi)
-        return cls._cache[key]
+@per_thread(maxsize=32)
+def _qp(N: int, n: int):
+    """A cvxpy problem for ``N`` rows and ``n`` compliances, built once per shape and thread and
+    re-solved with new Parameter values (Parameters are mutable: never shared between threads)."""
+    import cvxpy as cp
+    z = cp.Variable(n)
+    Bp = cp.Parameter((N, n))
+    cp_ = cp.Parameter(N)
+    lam = cp.Parameter(nonneg=True)
+    lo = cp.Parameter(n)
+    hi = cp.Parameter(n)
+    obj = cp.sum_squares(Bp @ z - cp_) + lam * cp.sum_squares(z - 1.0)
+    prob = cp.Problem(cp.Minimize(obj), [z >= lo, z <= hi])
+    # one throw-away solve: cvxpy's first solve canonicalises from scratch and rounds
+    # differently from the cached re-solves, so without it an answer would depend on
+    # whether this thread had solved a problem of this shape before
+    Bp.value, cp_.value, lam.value = np.eye(N, n), np.ones(N), 0.0
+    lo.value, hi.value = np.full(n, 0.5), np.full(n, 2.0)
+    try:
+        prob.solve(solver=cp.CLARABEL)
+    except cp.error.SolverError:  # pragma: no cover - the real solve reports solver trouble
+        pass
+    return prob, z, Bp, cp_, lam, lo, hi
 
 
 def _solve_qp(Bt, ct, lam, lo, hi):
     """Bounded (ridge) least squares; Clarabel first, OSQP second. Returns (z, solver, notes)."""
     import cvxpy as cp
-    prob, z, Bp, cpar, lp, lop, hip = _QP.get(*Bt.shape)
+    prob, z, Bp, cpar, lp, lop, hip = _qp(*Bt.shape)
     # normalise the objective so solver tolerances are meaningful
     scale = max(float(np.abs(Bt).max(initial=0.0)), 1e-300)
     Bp.value, cpar.value = Bt / scale, ct / scale

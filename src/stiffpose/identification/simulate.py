@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from types import MappingProxyType
+
 import numpy as np
 
 from ..checks import check_array, check_positive
@@ -13,12 +16,12 @@ from .io import Measurements
 
 #: the dissertation's noise (method.md §7): translation σ 0.1 mm (accelerometer),
 #: rotation σ 0.05° (MPU-6050 gyro), load cell ±0.1 N, encoders ±0.05°
-THESIS_NOISE = {"translation": 1e-4, "rotation": np.deg2rad(0.05), "force": 0.1,
-                "moment": 0.0, "joint": np.deg2rad(0.05)}
+THESIS_NOISE = MappingProxyType({"translation": 1e-4, "rotation": np.deg2rad(0.05), "force": 0.1,
+                                 "moment": 0.0, "joint": np.deg2rad(0.05)})
 #: a laser tracker with a 6-D probe and a 6-axis load cell
-TRACKER_NOISE = {"translation": 5e-6, "rotation": np.deg2rad(0.001), "force": 0.2,
-                 "moment": 0.02, "joint": np.deg2rad(0.001)}
-NOISE = {"thesis": THESIS_NOISE, "tracker": TRACKER_NOISE, "none": {}}
+TRACKER_NOISE = MappingProxyType({"translation": 5e-6, "rotation": np.deg2rad(0.001), "force": 0.2,
+                                  "moment": 0.02, "joint": np.deg2rad(0.001)})
+NOISE = MappingProxyType({"thesis": THESIS_NOISE, "tracker": TRACKER_NOISE, "none": MappingProxyType({})})
 
 
 def thesis_postures(robot, points=None, beta: float = -np.pi / 2, gamma: float = 0.0):
@@ -76,7 +79,7 @@ def simulate_measurements(robot, q, wrenches, k_true=None, noise="thesis", rng=N
             raise InputError(f"noise: expected one of {', '.join(NOISE)} or a dict, got {noise!r}")
         noise = NOISE[noise]
     known = {"translation", "rotation", "force", "moment", "joint"}
-    if not isinstance(noise, dict) or set(noise) - known:
+    if not isinstance(noise, Mapping) or set(noise) - known:
         raise InputError(f"noise: unknown keys {sorted(set(noise) - known)}; expected {sorted(known)}")
     g = np.random.default_rng(rng)
     dt = deflection(robot, q, w, k=k)

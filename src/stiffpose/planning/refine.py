@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-_CACHE: dict = {}
+from ..threadlocal import per_thread
 
 
 def _chain_expr(robot, q):
@@ -41,13 +41,17 @@ def _chain_expr(robot, q):
     return p, T[:3, 2], J, ps
 
 
-def _build(robot, objective: str):
-    import casadi as ca
+def _key(robot, objective):
     ch = robot.chain
-    key = (ch.T_base.tobytes(), ch.F.tobytes(), ch.sign.tobytes(), ch.offset.tobytes(), ch.T_tip.tobytes(),
-           robot.require_stiffness().tobytes(), objective)
-    if key in _CACHE:
-        return _CACHE[key]
+    return (ch.T_base.tobytes(), ch.F.tobytes(), ch.sign.tobytes(), ch.offset.tobytes(), ch.T_tip.tobytes(),
+            robot.require_stiffness().tobytes(), objective)
+
+
+@per_thread(maxsize=16, key=_key)
+def _build(robot, objective: str):
+    """The IPOPT solver of ``robot``'s chain and stiffness for ``objective``: built once per
+    thread (an ``nlpsol`` is not safe to call from two threads at once)."""
+    import casadi as ca
     q = ca.SX.sym("q", robot.n)
     par = ca.SX.sym("par", 3 + 3 + 1 + 2)           # p, n, cos_tilt, F, M
     p_t, n, ct, F, M = par[0:3], par[3:6], par[6], par[7], par[8]
@@ -77,9 +81,7 @@ def _build(robot, objective: str):
     nlp = {"x": q, "p": par, "f": f * scale, "g": g}
     opts = {"ipopt.print_level": 0, "print_time": 0, "ipopt.sb": "yes", "ipopt.max_iter": 200,
             "ipopt.tol": 1e-12, "ipopt.constr_viol_tol": 1e-11, "ipopt.acceptable_tol": 1e-9}
-    solver = ca.nlpsol("posture", "ipopt", nlp, opts)
-    _CACHE[key] = solver
-    return solver
+    return ca.nlpsol("posture", "ipopt", nlp, opts)
 
 
 def refine(robot, q0, point, axis, cos_tilt, thrust, torque, objective, limits):
