@@ -147,3 +147,23 @@ def self_distances(q, cell_path) -> dict:
 def tcp_pose(q, tcp_xyz=(0.0, 0.0, 0.0)):
     """World pose of the TCP at ``tcp_xyz`` in tool0."""
     return link_poses(q)["tool0"] @ _T(tcp_xyz, (0, 0, 0))
+
+
+def _log_rot(R):
+    c = np.clip((np.trace(R) - 1) / 2, -1, 1)
+    a = np.arccos(c)
+    v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    return v / 2 if a < 1e-12 else v * a / (2 * np.sin(a))
+
+
+def jacobian_fd(q, h=1e-6, tcp_xyz=(0.0, 0.0, 0.0)):
+    """Geometric Jacobian [v; ω] of the TCP by central differences of the URDF FK, world axes."""
+    q = np.asarray(q, float)
+    J = np.zeros((6, len(q)))
+    for j in range(len(q)):
+        e = np.zeros(len(q))
+        e[j] = h
+        Tp, Tm = tcp_pose(q + e, tcp_xyz), tcp_pose(q - e, tcp_xyz)
+        J[:3, j] = (Tp[:3, 3] - Tm[:3, 3]) / (2 * h)
+        J[3:, j] = _log_rot(Tp[:3, :3] @ Tm[:3, :3].T) / (2 * h)
+    return J

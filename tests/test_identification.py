@@ -148,3 +148,68 @@ def test_solver_failure_falls_back_to_osqp_and_says_so(robot, rig, monkeypatch):
     assert res.solver == "osqp" and res.status == "fallback"
     assert any("simulated Clarabel crash" in t for t in res.notes)
     np.testing.assert_allclose(res.stiffness, K_TRUE, rtol=1e-4)
+
+
+# ---------------------------------------------------------------- what the data cannot tell
+def test_unseen_joints_are_reported_by_every_method(robot):
+    # the thesis rig, noise-free: 60 N along a vertical tool axis through the J6 axis and the
+    # wrist centre: J1 (vertical axis), J4, J5 (axes through the wrist centre) and J6 see no torque
+    q = sp.thesis_postures(robot)
+    m = sp.simulate_measurements(robot, q, [0, 0, -60.0, 0, 0, 0], k_true=K_TRUE, noise="none")
+    for method in ("mp", "wls", "bounded", "ridge"):
+        r = sp.identify(m, robot, method)
+        assert r.rank == 2 and r.status == "ill-posed"
+        assert r.identifiable.tolist() == [False, True, True, False, False, False], method
+        np.testing.assert_allclose(r.stiffness[1:3], K_TRUE[1:3], rtol=1e-6)
+        unseen = [0, 3, 4, 5]
+        if method in ("mp", "wls"):
+            assert np.all(np.isnan(r.stiffness[unseen]))
+            assert np.all(r.ci[unseen, 1] == np.inf)
+        else:
+            np.testing.assert_array_equal(r.stiffness[unseen], robot.stiffness[unseen])
+        assert not np.any(np.abs(np.nan_to_num(r.stiffness)) > 1e12)
+
+
+@pytest.mark.parametrize("method", ["mp", "wls", "bounded", "ridge"])
+def test_too_little_data_never_looks_identified(robot, method):
+    g = np.random.default_rng(2)
+    q = g.uniform(-1, 1, (1, 6))
+    w = g.normal(0, 200, (1, 6))
+    m = sp.simulate_measurements(robot, q, w, noise="tracker", rng=3, rotations=False)   # 3 equations
+    r = sp.identify(m, robot, method)
+    assert r.rank <= 3 and not r.identifiable.any() and r.status == "ill-posed"
+    assert np.all(r.ci[:, 1] > r.ci[:, 0])                 # never a zero-width interval
+    assert any("rank" in t for t in r.notes)
+
+
+def test_cli_says_what_is_missing(robot, tmp_path):
+    g = np.random.default_rng(2)
+    m = sp.simulate_measurements(robot, g.uniform(-1, 1, (1, 6)), g.normal(0, 200, (1, 6)), noise="tracker",
+                                 rng=3, rotations=False)
+    f = tmp_path / "one.csv"
+    sp.write_measurements(m, f)
+    res = CliRunner().invoke(app, ["identify", str(f), "--method", "bounded"])
+    assert res.exit_code == 1, res.output
+    assert "3 equations for 6 unknowns" in res.output and "no joint" in res.output
+
+
+def test_bounded_matches_scipy_lsq_linear(robot):
+    """The bounded estimator against scipy's lsq_linear on B built from the URDF by finite differences."""
+    from scipy.optimize import lsq_linear
+    import oracle
+    g = np.random.default_rng(11)
+    q = g.uniform(robot.lower, robot.upper, (40, 6)) * 0.6
+    w = np.hstack([g.normal(0, 300, (40, 3)), g.normal(0, 20, (40, 3))])
+    k_true = robot.stiffness * np.exp(g.normal(0, 0.3, 6))
+    m = sp.simulate_measurements(robot, q, w, k_true=k_true, noise="tracker", rng=4)
+    lo, hi = 0.7, 1.4                                       # tight enough that some bounds are active
+    r = sp.identify(m, robot, "bounded", bounds=(lo, hi))
+    A = np.concatenate([oracle.jacobian_fd(qi) @ np.diag(oracle.jacobian_fd(qi).T @ wi)
+                        for qi, wi in zip(m.q, m.wrench)])
+    wt = 1.0 / m.sigma.reshape(-1)
+    xp = 1.0 / robot.stiffness
+    z = lsq_linear((A * wt[:, None]) * xp, m.deflection.reshape(-1) * wt, bounds=(lo, hi),
+                   tol=1e-14, lsmr_tol="auto", max_iter=10000).x
+    assert r.identifiable.all()
+    assert np.any(np.isclose(z, lo) | np.isclose(z, hi))   # the bounds matter here
+    np.testing.assert_allclose(r.stiffness, robot.stiffness / z, rtol=1e-6)

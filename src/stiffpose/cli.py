@@ -286,14 +286,21 @@ def identify(data: Path = typer.Argument(..., help="Measurement CSV."), robot: s
              json: bool = JSON, out_dir: Optional[Path] = OUT):
     """Identify joint stiffness from measurements; compare the estimators."""
     from .identification import read_measurements
-    from .identification.cli import results_table, run_methods
+    from .identification.cli import missing, results_table, run_methods
     from .robot import load_robot
     r = load_robot(robot)
     meas = read_measurements(data, r.n)
     results = run_methods(meas, r, method)
-    _emit({"robot": r.name, "data": data, "results": [x.to_dict() for x in results]}, json, out_dir)
+    gaps = missing(results, r)
+    _emit({"robot": r.name, "data": data, "results": [x.to_dict() for x in results], "missing": gaps},
+          json, out_dir)
     if not json:
         out.print(results_table(results, r, f"{data}: {meas.m} measurements"))
+        for line in gaps:
+            out.print(f"[yellow]{escape(line)}[/yellow]")
+    if not any(x.identifiable.any() for x in results):
+        raise InfeasibleError(f"{data}: no joint is identifiable from these {meas.m} measurements"
+                              + (f" ({gaps[0]})" if gaps else ""))
 
 
 @app.command()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 
+import numpy as np
 from rich.table import Table
 
 from ..errors import InputError
@@ -27,6 +28,28 @@ def results_table(results, robot, title) -> Table:
         t.add_row(r.method, *cells, f"{r.condition_number:.2e}", f"{r.residual_rms:.3g}")
     t.caption = "✗ = not identifiable from these data (95 % half-interval over 50 % of the prior)"
     return t
+
+
+def missing(results, robot) -> list[str]:
+    """What the data cannot tell, in words (empty when every joint is identified).
+
+    One line per distinct note of the estimators (rank, noise degrees of
+    freedom), then which joints no method identifies and what would excite them.
+    """
+    lines = []
+    for r in results:
+        for t in r.notes:
+            if (t.startswith("rank") or t.startswith("no residual")) and t not in lines:
+                lines.append(t)
+    none = np.ones(robot.n, bool)
+    for r in results:
+        none &= ~r.identifiable
+    if none.any():
+        names = ", ".join(robot.joint_names[j] for j in np.flatnonzero(none))
+        lines.append(f"not identifiable by any method: {names} — add measurements whose loads put a torque "
+                     f"on these joints' axes (forces off their axes, or an applied torque: with the TCP on the "
+                     f"J6 axis only a torque about the tool axis excites J6)")
+    return lines
 
 
 def run_methods(meas, robot, method: str):

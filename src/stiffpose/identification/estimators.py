@@ -34,6 +34,10 @@ DEFAULT_SIGMA = (1e-4, 1e-3)
 Z95 = 1.959963984540054
 #: a joint is identifiable when its 95 % half-interval is below this fraction of the prior
 IDENTIFIABLE_REL = 0.5
+#: singular values of the scaled B̃ below this fraction of the largest count as zero (rank)
+RANK_RCOND = 1e-9
+#: a joint whose unit vector has more than this norm in the null space of B̃ is unidentifiable
+NULL_LEAK = 1e-3
 
 
 @dataclass(frozen=True, eq=False)
@@ -46,7 +50,14 @@ class IdentificationResult:
     residuals (≈ 1 when the model and σ are right); residual_rms_m : RMS of
     the translational residuals [m]; method, solver, status ("optimal",
     "ill-posed" when a joint is unidentifiable, "fallback" when the second
-    solver answered); lam : the ridge λ (None otherwise); notes : messages.
+    solver answered); lam : the ridge λ (None otherwise); notes : messages;
+    rank : numerical rank of the scaled B̃ (relative tolerance :data:`RANK_RCOND`).
+
+    A joint the data cannot see (its unit vector has a share of the null
+    space of B̃, e.g. J6 when every force passes through the J6 axis and no
+    torque is applied) is never reported as an estimate: ``identifiable`` is
+    False, ``stiffness`` is NaN for ``mp`` / ``wls`` and the prior for
+    ``bounded`` / ``ridge``, and its interval is ``[0, inf]`` or the bounds.
     """
 
     stiffness: np.ndarray
@@ -60,12 +71,14 @@ class IdentificationResult:
     status: str
     lam: float | None = None
     notes: tuple = field(default=())
+    rank: int = -1
 
     def to_dict(self) -> dict:
         return {"method": self.method, "solver": self.solver, "status": self.status,
                 "stiffness": self.stiffness, "ci": self.ci, "identifiable": self.identifiable,
                 "condition_number": self.condition_number, "residual_rms": self.residual_rms,
-                "residual_rms_m": self.residual_rms_m, "lambda": self.lam, "notes": list(self.notes)}
+                "residual_rms_m": self.residual_rms_m, "lambda": self.lam, "rank": self.rank,
+                "notes": list(self.notes)}
 
 
 def _weights(meas: Measurements) -> tuple[np.ndarray, bool]:
@@ -75,7 +88,30 @@ def _weights(meas: Measurements) -> tuple[np.ndarray, bool]:
     return np.tile(1.0 / s, meas.m), False
 
 
-def _svd_cov(B: np.ndarray, lam: float = 0.0, rcond: float = 1e-12):
+def excitation(Bt: np.ndarray, rcond: float = RANK_RCOND):
+    """Rank of the scaled observation matrix and each joint's share of its null space.
+
+    ``Bt (N, n)`` → ``(rank, leak (n,))``: singular values below ``rcond · σ_max``
+    count as zero (a relative tolerance: a column that is round-off, such as
+    J6 under loads through the J6 axis, is zero); ``leak_j`` is the norm of
+    the projection of the unit vector e_j on the null space — 0 when the data
+    determine x_j, 1 when they do not see it at all.  Fewer equations than
+    unknowns leave a null space of at least n − N.
+
+    >>> rank, leak = excitation(np.array([[1.0, 0.0, 1e-20], [0.0, 2.0, 0.0]]))
+    >>> int(rank), np.round(leak, 6).tolist()
+    (2, [0.0, 0.0, 1.0])
+    """
+    n = Bt.shape[1]
+    if Bt.size == 0:
+        return 0, np.ones(n)
+    _, s, Vt = np.linalg.svd(Bt, full_matrices=False)
+    rank = int(np.sum(s > rcond * s.max(initial=0.0))) if s.max(initial=0.0) > 0 else 0
+    seen = (Vt[:rank] ** 2).sum(axis=0)
+    return rank, np.sqrt(np.clip(1.0 - seen, 0.0, 1.0))
+
+
+def _svd_cov(B: np.ndarray, lam: float = 0.0, rcond: float = RANK_RCOND):
     """Diagonal of (BᵀB + λI)⁻¹ (inf along directions B cannot see) and cond(B)."""
     U, s, Vt = np.linalg.svd(B, full_matrices=False)
     d = s * s + lam
@@ -238,72 +274,94 @@ def identify(meas: Measurements, robot, method: str = "bounded", prior=None,
     ct = c * w
     trans = np.tile(np.arange(meas.rows) < 3, meas.m)
     notes: list[str] = []
-    solver, status_extra, lam_used = "", None, None
-    lo_v, hi_v = np.full(n, lo_r), np.full(n, hi_r)
 
-    if method == "mp":
-        x = np.linalg.pinv(B) @ c
-        r = B @ x - c
-        var, _ = _svd_cov(B)
-        s2 = float(r @ r) / max(N - n, 1)
-        var = var * s2
-        _, cond = _svd_cov(Bt)
-        solver = "numpy-pinv"
-        zvar = var / xp ** 2
-    else:
-        zvar0, cond = _svd_cov(Bt)
-        if method == "wls":
-            z = np.linalg.lstsq(Bt, ct, rcond=None)[0]
-            solver = "numpy-lstsq"
-            zvar = zvar0
-        elif method == "bounded":
-            z, solver, nts = _solve_qp(Bt, ct, 0.0, np.full(n, lo_r), np.full(n, hi_r))
-            notes += nts
-            zvar = zvar0
-        else:  # ridge: joints the data cannot identify keep the prior (infinite penalty)
-            ident0 = Z95 * np.sqrt(zvar0 * (1.0 if known else _s2(Bt, ct))) < IDENTIFIABLE_REL
-            lo_v = np.where(ident0, lo_r, 1.0)
-            hi_v = np.where(ident0, hi_r, 1.0)
-            free = np.flatnonzero(ident0)
-            y = ct - Bt @ np.ones(n)
-            lam_used = (_gcv_lambda(Bt[:, free], y) if free.size else np.inf) if lam is None else float(lam)
-            z, solver, nts = _solve_qp(Bt, ct, min(lam_used, 1e12), lo_v, hi_v)
-            notes += nts
-            zvar = np.full(n, np.inf)
-            if free.size:
-                zvar[free], _ = _svd_cov(Bt[:, free], lam=min(lam_used, 1e12))
+    # what the data can tell: rank, null space, residual degrees of freedom
+    rank, leak = excitation(Bt)
+    seen = leak <= NULL_LEAK
+    dof = N - rank
+    if rank < n:
+        notes.append(f"rank {rank} of {n}: {N} equations"
+                     + (f" for {n} unknowns" if N < n else "") + "; the data do not separate "
+                     + ", ".join(robot.joint_names[j] for j in np.flatnonzero(~seen)))
+    if not known and dof <= 0:
+        notes.append("no residual degrees of freedom to estimate the noise (give sigma columns or more "
+                     "measurements): every interval is unbounded")
+    free = np.flatnonzero(seen)
+
+    def s2_of(z):
+        if known:
+            return 1.0
+        if dof <= 0:
+            return np.inf
         r = Bt @ z - ct
-        if not known:
-            s2 = float(r @ r) / max(N - n, 1)
-            zvar = zvar * s2
-            zvar0 = zvar0 * s2
-        x = z * xp
-        var = zvar * xp ** 2
-        r = (B @ x - c) * w
-    if "fallback" in " ".join(notes) or any("failed" in t or "returned" in t for t in notes):
+        return float(r @ r) / dof
+
+    # weighted least squares over the joints the data see: the noise level (when σ is not
+    # given) and, from the unregularised information, which joints are identifiable
+    z_ls = np.ones(n)
+    if free.size:
+        z_ls[free] = np.linalg.lstsq(Bt[:, free], ct - Bt[:, ~seen].sum(axis=1), rcond=RANK_RCOND)[0]
+    s2 = s2_of(z_ls)
+    info_var = np.full(n, np.inf)
+    if free.size:
+        info_var[free] = _svd_cov(Bt[:, free])[0] * s2
+    identifiable = seen & (Z95 * np.sqrt(info_var) < IDENTIFIABLE_REL)
+    held = ~identifiable                      # bounded / ridge hold these at the prior
+    lo_v = np.where(held, 1.0, lo_r)
+    hi_v = np.where(held, 1.0, hi_r)
+    ident = np.flatnonzero(identifiable)
+
+    solver, status_extra, lam_used = "", None, None
+    zvar = np.full(n, np.inf)
+    if method == "mp":
+        # the dissertation's estimator on the raw, unweighted B, with a relative rank tolerance
+        x = np.linalg.pinv(B, rcond=RANK_RCOND) @ c
+        z = x / xp
+        solver = "numpy-pinv"
+        rr = B @ x - c
+        with np.errstate(invalid="ignore"):
+            zvar = np.nan_to_num(_svd_cov(B)[0] * (np.inf if dof <= 0 else float(rr @ rr) / dof) / xp ** 2,
+                                 nan=np.inf)
+    elif method == "wls":
+        z, zvar, solver = z_ls, info_var, "numpy-lstsq"
+    elif method == "bounded":
+        z, solver, nts = _solve_qp(Bt, ct, 0.0, lo_v, hi_v)
+        notes += nts
+        if ident.size:
+            zvar[ident] = _svd_cov(Bt[:, ident])[0] * s2
+    else:  # ridge toward the prior over the identifiable joints, λ by GCV
+        y = ct - Bt @ np.ones(n)
+        lam_used = (_gcv_lambda(Bt[:, ident], y) if ident.size else np.inf) if lam is None else float(lam)
+        z, solver, nts = _solve_qp(Bt, ct, min(lam_used, 1e12), lo_v, hi_v)
+        notes += nts
+        if ident.size:
+            zvar[ident] = _svd_cov(Bt[:, ident], lam=min(lam_used, 1e12))[0] * s2
+    if any("failed" in t or "returned" in t for t in notes):
         status_extra = "fallback"
-    # identifiability from the unregularised information of the scaled problem
-    info_var, _ = _svd_cov(Bt)
-    if not known:
-        rr = (B @ x - c) * w
-        info_var = info_var * float(rr @ rr) / max(N - n, 1)
-    identifiable = Z95 * np.sqrt(info_var) < IDENTIFIABLE_REL
+    x = z * xp
+    var = zvar * xp ** 2
     with np.errstate(divide="ignore"):
-        k = 1.0 / x
+        k = kp / z                          # = 1 / x, exactly the prior where z = 1
     ci = _k_interval(x, var)
-    if method == "bounded" or method == "ridge":
-        ci = np.clip(np.nan_to_num(ci, nan=0.0), (kp / hi_r)[:, None], (kp / lo_r)[:, None])
+    if method in ("bounded", "ridge"):
+        ci = np.clip(np.nan_to_num(ci, nan=0.0), (kp / hi_v)[:, None], (kp / lo_v)[:, None])
+        ci[held] = np.stack([kp / hi_r, kp / lo_r], axis=-1)[held]
+    else:
+        # no finite number pretends to be an estimate of what the data cannot see
+        k = np.where(seen, k, np.nan)
+        ci[~seen] = [0.0, np.inf]
     if bootstrap and method in ("bounded", "ridge"):
-        ci = _bootstrap_ci(A, meas, w, xp, kp, method, lam_used, lo_v if method == "ridge" else
-                           np.full(n, lo_r), hi_v if method == "ridge" else np.full(n, hi_r),
-                           int(bootstrap), np.random.default_rng(rng))
+        ci_b = _bootstrap_ci(A, meas, w, xp, kp, method, lam_used, lo_v, hi_v, int(bootstrap),
+                             np.random.default_rng(rng))
+        ci = np.where(identifiable[:, None], ci_b, ci)
         notes.append(f"intervals: percentile bootstrap over {int(bootstrap)} pose resamples")
     rw = (B @ x - c) * w
-    res_rms = float(np.sqrt(np.mean(rw ** 2)))
-    res_m = float(np.sqrt(np.mean((B @ x - c)[trans] ** 2)))
+    res_rms = float(np.sqrt(np.mean(rw ** 2))) if N else float("nan")
+    res_m = float(np.sqrt(np.mean((B @ x - c)[trans] ** 2))) if N else float("nan")
     if not identifiable.all():
         notes.append("unidentifiable joints: " + ", ".join(
             robot.joint_names[j] for j in np.flatnonzero(~identifiable)))
+    cond = _svd_cov(Bt)[1]
     status = status_extra or ("optimal" if identifiable.all() else "ill-posed")
     return IdentificationResult(k, ci, identifiable, cond, res_rms, res_m, method, solver, status,
-                                lam_used, tuple(notes))
+                                lam_used, tuple(notes), rank=rank)
