@@ -48,7 +48,7 @@ def test_urdf_robot_gets_numeric_ik_flagged_incomplete(robot):
     u = sp.load_robot(URDF)
     q0 = np.array([0.3, 0.5, -0.4, 0.8, 0.9, -0.2])
     sols = u.ik(u.fk(q0))
-    assert not sols.complete and sols.solver == "numeric-dls"
+    assert not sols.complete and sols.solver == "numeric-lm"
     np.testing.assert_allclose(u.fk(sols.q), np.broadcast_to(u.fk(q0), (len(sols), 4, 4)), atol=1e-9)
     assert np.abs(sols.q - q0).max(axis=1).min() < 1e-6
 

@@ -319,18 +319,25 @@ def _safe_acos(x, tol=1e-10):
 _NEAR_FOLD = 1.0 - 1e-8
 
 
-def opw_ik_raw(p: OPWParameters, T):
+def opw_ik_raw(p: OPWParameters, T, lower=None, upper=None):
     """The 8 closed-form OPW solutions of ``T (B, 4, 4)`` (OPW base → flange).
 
-    Returns ``(θ, suspect)``: θ ``(B, 8, 6)`` in OPW joint space, NaN where
-    a branch does not reach; ``suspect`` ``(B, 8)`` marks solutions next to a
-    fold of the arm triangle (elbow singularity / workspace boundary), where
-    acos loses precision and a Newton polish follows.  Slot index =
-    4·shoulder + 2·elbow + wrist (:data:`BRANCH_NAMES`).
+    Returns ``(θ, suspect, singular)``: θ ``(B, 8, 6)`` in OPW joint space, NaN
+    where a branch does not reach; ``suspect`` ``(B, 8)`` marks solutions next
+    to a fold of the arm triangle (elbow singularity / workspace boundary),
+    where acos loses precision and a Newton polish follows; ``singular``
+    ``(B, 8)`` marks a wrist at its singularity (θ5 = 0 or π to 1e-10), where
+    only θ4 ± θ6 is determined (:func:`_opw_block` picks the member inside the
+    limits).  Slot index = 4·shoulder + 2·elbow + wrist (:data:`BRANCH_NAMES`).
 
     The wrist is exact at and near q5 = 0: θ5 = atan2(‖(M02, M12)‖, M22),
-    θ4 = atan2(M12, M02) (0 at the singularity) and θ6 is read from
-    (Rz(θ4) Ry(θ5))ᵀ M, so the three always compose to M.
+    θ4 = atan2(M12, M02) and θ6 is read from (Rz(θ4) Ry(θ5))ᵀ M, so the three
+    always compose to M.  Degenerate arm geometry is handled explicitly:
+    tolerances are relative to the robot's size, a wrist centre at distance
+    b from the J1 axis (both shoulders meet) is reached, and a wrist centre
+    on the J2 axis (a folded elbow with c2 = √(a2² + c3²)) takes the member
+    of its family (θ2 is free there) with the least |q2| whose q2 and q5 fit
+    the public limits ``lower``, ``upper`` (θ2 = −offset2 without limits).
     """
     B = T.shape[0]
     r00, r10, r20 = T[:, 0, 0], T[:, 1, 0], T[:, 2, 0]
@@ -339,8 +346,11 @@ def opw_ik_raw(p: OPWParameters, T):
     cy = T[:, 1, 3] - p.c4 * r12
     cz = T[:, 2, 3] - p.c4 * r22
     rr = cx * cx + cy * cy - p.b * p.b
-    reach_b = rr >= -1e-18
-    rho = np.sqrt(np.maximum(rr, 0.0))
+    scale = p.c2 + np.hypot(p.a2, p.c3) + abs(p.a1) + abs(p.b)      # the robot's size [m]
+    tol_rr = 1e-12 * (cx * cx + cy * cy + p.b * p.b + scale * scale)
+    reach_b = rr >= -tol_rr
+    on_circle = np.abs(rr) <= tol_rr          # wrist centre at distance b from J1: shoulders meet
+    rho = np.where(on_circle, 0.0, np.sqrt(np.maximum(rr, 0.0)))
     zp = cz - p.c1
     k2 = p.a2 * p.a2 + p.c3 * p.c3
     k = np.sqrt(k2)
@@ -348,6 +358,7 @@ def opw_ik_raw(p: OPWParameters, T):
     phi = np.arctan2(cy, cx)
     theta = np.empty((B, 8, 6))
     suspect = np.zeros((B, 8), dtype=bool)
+    singular = np.zeros((B, 8), dtype=bool)
     for s_idx, sh in enumerate((1.0, -1.0)):            # shoulder front / back
         h = sh * rho - p.a1                              # in-plane horizontal coordinate from J2
         t1 = phi - np.arctan2(p.b, h + p.a1)
@@ -356,13 +367,16 @@ def opw_ik_raw(p: OPWParameters, T):
         a00, a10 = c1 * r00 + s1 * r10, c1 * r10 - s1 * r00
         a02, a12 = c1 * r02 + s1 * r12, c1 * r12 - s1 * r02
         d2 = h * h + zp * zp
+        on_j2 = d2 <= (1e-12 * scale) ** 2                 # wrist centre on the J2 axis: θ2 is free
         with np.errstate(invalid="ignore", divide="ignore"):
             x3 = (d2 - p.c2 * p.c2 - k2) / (2.0 * p.c2 * k)
-            x2 = (d2 + p.c2 * p.c2 - k2) / (2.0 * np.sqrt(d2) * p.c2)
+            x2 = np.where(on_j2, 1.0, (d2 + p.c2 * p.c2 - k2) / (2.0 * np.sqrt(d2) * p.c2))
         g3 = _safe_acos(x3)
         g2 = _safe_acos(x2)
-        near = (np.abs(x3) > _NEAR_FOLD) | (np.abs(x2) > _NEAR_FOLD) | ~np.isfinite(x2)
-        base = np.arctan2(h, zp)
+        near = (np.abs(x3) > _NEAR_FOLD) | (np.abs(x2) > _NEAR_FOLD) | ~np.isfinite(x2) | on_circle
+        base = np.where(on_j2, -p.offsets[1], np.arctan2(h, zp))
+        if on_j2.any() and lower is not None:
+            base = _folded_theta2(p, T, on_j2, base, phi - np.arctan2(p.b, h + p.a1), psi, lower, upper)
         for e_idx in range(2):
             # front: elbow up is θ2 = base − g2; the back shoulder mirrors the arm plane
             minus = (e_idx == 0) == (sh > 0)
@@ -374,8 +388,10 @@ def opw_ik_raw(p: OPWParameters, T):
             # M = Ry(t23)ᵀ A: columns 0 and 2
             m00, m10, m20 = ca * a00 - sa * r20, a10, sa * a00 + ca * r20
             m02, m12, m22 = ca * a02 - sa * r22, a12, sa * a02 + ca * r22
-            t5 = np.arctan2(np.hypot(m02, m12), m22)
+            h5 = np.hypot(m02, m12)
+            t5 = np.arctan2(h5, m22)
             t4 = np.arctan2(m12, m02)
+            sing = h5 < 1e-10
             c4, s4, c5, s5 = np.cos(t4), np.sin(t4), np.cos(t5), np.sin(t5)
             n00 = c5 * (c4 * m00 + s4 * m10) - s5 * m20
             n10 = c4 * m10 - s4 * m00
@@ -387,7 +403,8 @@ def opw_ik_raw(p: OPWParameters, T):
                 for col, v in enumerate(sol):
                     theta[:, j + w_idx, col] = v + nan
                 suspect[:, j + w_idx] = ok & near
-    return theta, suspect
+                singular[:, j + w_idx] = ok & sing
+    return theta, suspect, singular
 
 
 # --------------------------------------------------------------------------- windings + packing
@@ -470,34 +487,61 @@ def pack_rows(parts, n: int):
 
 # --------------------------------------------------------------------------- numeric IK
 def dls_solve(chain: Chain, T_target: np.ndarray, q0: np.ndarray, iters: int = 60,
-              damping: float = 1e-6, tol: float = 1e-12):
+              damping: float = 1e-6, tol: float = 1e-12, adaptive: bool = False):
     """Damped least-squares Newton iterations, batched.
 
     ``T_target (B, 4, 4)``, ``q0 (B, n)`` → ``(q (B, n), err (B, 2))`` with
-    err = [position m, rotation rad] of the final iterate.
+    err = [position m, rotation rad] of the final iterate.  With ``adaptive``
+    the damping is Levenberg–Marquardt's, per pose: a step that lowers the
+    error is taken and the damping divided by 3, one that does not is refused
+    and the damping multiplied by 4 — so the iteration neither stalls next to
+    a singularity (fixed small damping) nor crawls far from one (fixed large
+    damping); a final undamped Newton step (least-squares, pseudo-inverse)
+    brings a converged pose to round-off.
     """
     q = q0.copy()
-    active = np.ones(len(q), dtype=bool)
-    err = np.full((len(q), 2), np.inf)
+    B = len(q)
+    lam = np.full(B, damping)
+    active = np.ones(B, dtype=bool)
+    T, J = chain_fk_jacobian(chain, q)
+    e = pose_error(T_target, T)
+    cost = np.einsum("bi,bi->b", e, e)
+    I6 = np.eye(6)
     for _ in range(iters):
+        done = (np.abs(e[:, :3]).max(axis=1) < tol) & (np.abs(e[:, 3:]).max(axis=1) < tol)
+        active &= ~done
         idx = np.flatnonzero(active)
         if idx.size == 0:
             break
-        T, J = chain_fk_jacobian(chain, q[idx])
-        e = pose_error(T_target[idx], T)
-        err[idx, 0] = np.linalg.norm(e[:, :3], axis=1)
-        err[idx, 1] = np.linalg.norm(e[:, 3:], axis=1)
-        done = (err[idx, 0] < tol) & (err[idx, 1] < tol)
-        active[idx[done]] = False
-        idx = idx[~done]
-        if idx.size == 0:
-            break
-        J, e = J[~done], e[~done]
-        JJt = J @ np.swapaxes(J, -1, -2)
-        step = np.swapaxes(J, -1, -2) @ np.linalg.solve(JJt + damping * np.eye(6), e[..., None])
-        q[idx] = q[idx] + step[..., 0]
-    T = chain_fk(chain, q)
-    e = pose_error(T_target, T)
+        Ja, ea = J[idx], e[idx]
+        JJt = Ja @ np.swapaxes(Ja, -1, -2)
+        step = np.swapaxes(Ja, -1, -2) @ np.linalg.solve(JJt + lam[idx, None, None] * I6, ea[..., None])
+        qn = q[idx] + step[..., 0]
+        Tn, Jn = chain_fk_jacobian(chain, qn)
+        en = pose_error(T_target[idx], Tn)
+        cn = np.einsum("bi,bi->b", en, en)
+        take = cn < cost[idx] if adaptive else np.ones(idx.size, dtype=bool)
+        ti = idx[take]
+        q[ti], J[ti], e[ti], cost[ti] = qn[take], Jn[take], en[take], cn[take]
+        if adaptive:
+            lam[ti] = np.maximum(lam[ti] / 3.0, 1e-15)
+            ri = idx[~take]
+            lam[ri] = lam[ri] * 4.0
+            active[ri[lam[ri] > 1e8]] = False          # no progress possible: give up on this seed
+    if adaptive:
+        # undamped Newton steps where they help (converged or nearly so)
+        for _ in range(3):
+            near = np.flatnonzero((cost < 1e-8) & (cost > 0))
+            if not near.size:
+                break
+            dq = (np.linalg.pinv(J[near], rcond=1e-12) @ e[near][..., None])[..., 0]
+            qn = q[near] + dq
+            Tn, Jn = chain_fk_jacobian(chain, qn)
+            en = pose_error(T_target[near], Tn)
+            cn = np.einsum("bi,bi->b", en, en)
+            better = cn < cost[near]
+            nb = near[better]
+            q[nb], e[nb], J[nb], cost[nb] = qn[better], en[better], Jn[better], cn[better]
     err = np.stack([np.linalg.norm(e[:, :3], axis=1), np.linalg.norm(e[:, 3:], axis=1)], axis=1)
     return q, err
 
@@ -552,37 +596,116 @@ def _pack(chain, T2, packed, batch, complete, solver, verify):
                        valid.reshape(batch + (M,)), complete, solver)
 
 
-def _opw_block(chain, opw, Tc, pre, post):
-    """Closed-form candidates of one block of targets in public joint coordinates, polished:
-    ``(θ (b, 8, 6), ok (b, 8))``."""
-    th, suspect = opw_ik_raw(opw, pre @ Tc @ post)
+def _folded_theta2(p, T, rows, base, t1, psi, lower, upper, n: int = 720):
+    """θ2 for targets whose wrist centre lies on the J2 axis (any θ2 reaches it): the grid value
+    with the least |q2| (public, some winding inside the limits) for which the wrist's q5 is
+    inside the limits too; the old value where none is."""
+    base = base.copy()
+    lo, hi = np.asarray(lower, float), np.asarray(upper, float)
+    sg, off = p.sign_corrections, p.offsets
+    t2 = np.linspace(-np.pi, np.pi, n, endpoint=False)
+    t3 = np.pi - psi                                         # folded elbow
+    for r in np.flatnonzero(rows):
+        c1, s1 = np.cos(t1[r]), np.sin(t1[r])
+        R = T[r, :3, :3]
+        a02, r22 = c1 * R[0, 2] + s1 * R[1, 2], R[2, 2]
+        a12 = c1 * R[1, 2] - s1 * R[0, 2]
+        ca, sa = np.cos(t2 + t3), np.sin(t2 + t3)
+        m02, m22 = ca * a02 - sa * r22, sa * a02 + ca * r22
+        t5 = np.arctan2(np.hypot(m02, a12), m22)
+        fits = np.zeros(n, dtype=bool)
+        for th5 in (t5, -t5):
+            q5 = sg[4] * (th5 + off[4])
+            fits |= np.any(np.abs(q5[:, None] + TWO_PI * np.arange(-1, 2) - 0.5 * (lo[4] + hi[4]))
+                           <= 0.5 * (hi[4] - lo[4]), axis=1)
+        q2 = sg[1] * (t2 + off[1])
+        k = np.ceil((lo[1] - q2) / TWO_PI)
+        q2w = q2 + TWO_PI * k
+        fits &= q2w <= hi[1]
+        if fits.any():
+            cost = np.where(fits, np.minimum(np.abs(q2w), np.abs(q2w - TWO_PI * (q2w - TWO_PI >= lo[1]))), np.inf)
+            base[r] = t2[int(np.argmin(cost))]
+    return base
+
+
+def _wrist_family(q, singular, opw, lower, upper):
+    """At a wrist singularity only θ4 ± θ6 is fixed: move every singular solution of ``q (B, 8, 6)``
+    (public coordinates, in place) along its family to the member with q4 nearest 0 for which
+    some winding of q6 lies inside the limits.  Returns the mask of those with no such member."""
+    b, s = np.nonzero(singular)
+    v = q[b, s]
+    sg, off = opw.sign_corrections, opw.offsets
+    c5 = np.cos(sg[4] * v[:, 4] - off[4])
+    # θ5 ≈ 0: θ4 + θ6 fixed; θ5 ≈ π: θ4 − θ6 fixed; in public coordinates q6 = q6₀ + κ (q4 − q4₀)
+    kappa = np.where(c5 > 0, -sg[3] * sg[5], sg[3] * sg[5])
+    lo, hi = np.asarray(lower, float), np.asarray(upper, float)
+    best = np.full(len(v), np.inf)
+    q4n, q6n = v[:, 3].copy(), v[:, 5].copy()
+    for m in range(-3, 4):
+        a = kappa * (lo[5] - v[:, 5] - TWO_PI * m)
+        c = kappa * (hi[5] - v[:, 5] - TWO_PI * m)
+        i_lo = np.maximum(v[:, 3] + np.minimum(a, c), lo[3])
+        i_hi = np.minimum(v[:, 3] + np.maximum(a, c), hi[3])
+        cand = np.clip(0.0, i_lo, i_hi)
+        take = (i_lo <= i_hi) & (np.abs(cand) < best)
+        best = np.where(take, np.abs(cand), best)
+        q6c = v[:, 5] + kappa * (cand - v[:, 3]) + TWO_PI * m
+        q4n = np.where(take, cand, q4n)
+        q6n = np.where(take, q6c, q6n)
+    q[b, s, 3] = q4n
+    q[b, s, 5] = q6n
+    none = np.zeros(singular.shape, dtype=bool)
+    none[b, s] = ~np.isfinite(best)
+    return none
+
+
+def _duplicates(q, ok, tol: float = 1e-9):
+    """Slots of ``q (B, S, n)`` that repeat an earlier valid slot of the same target (mod 2π):
+    elbow up = elbow down at a stretched or folded elbow, front = back with the wrist centre on
+    the shoulder circle, the two wrist flips of a singular wrist."""
+    B, S, _ = q.shape
+    dup = np.zeros((B, S), dtype=bool)
+    with np.errstate(invalid="ignore"):
+        for j in range(1, S):
+            d = np.abs(np.pi - np.mod(np.pi - (q[:, :j] - q[:, j:j + 1]), TWO_PI)).max(axis=-1)   # (B, j)
+            dup[:, j] = ok[:, j] & np.any(ok[:, :j] & (d < tol), axis=1)
+    return dup
+
+
+def _opw_block(chain, opw, Tc, pre, post, lower, upper):
+    """Closed-form candidates of one block of targets in public joint coordinates, polished,
+    singular wrists placed inside the limits, duplicates removed: ``(θ (b, 8, 6), ok (b, 8))``."""
+    th, suspect, singular = opw_ik_raw(opw, pre @ Tc @ post, lower, upper)
     th += opw.offsets
     th *= opw.sign_corrections
-    ok = _polish(chain, Tc, th, ~np.isnan(th[..., 0]), suspect)
-    return th, ok
+    ok = ~np.isnan(th[..., 0])
+    if singular.any():
+        ok &= ~_wrist_family(th, singular & ok, opw, lower, upper)
+    ok = _polish(chain, Tc, th, ok, suspect)
+    return th, ok & ~_duplicates(th, ok)
 
 
-def opw_ik(chain: Chain, opw: OPWParameters, T_opwflange_tip: np.ndarray, lower, upper, T,
-           verify: bool = False):
+def opw_ik(chain: Chain, opw: OPWParameters, frames, lower, upper, T, verify: bool = False):
     """All in-limit solutions of an OPW robot. See :class:`IKSolutions`.
 
     The closed form is exact to round-off except next to a fold of the arm
     triangle; those candidates get a Newton polish.  ``verify=True``
     additionally checks every returned solution by FK (slower; the test suite
     does this over ≥ 10,000 poses).  Large batches are processed in blocks of
-    :data:`CHUNK` poses so that the work stays in cache.
+    :data:`CHUNK` poses so that the work stays in cache.  ``frames`` =
+    ``(T_world_opwbase, T_opwflange_tip)`` from :func:`check_opw_consistency`.
     """
     T2, batch = _check_targets(T)
-    pre, post = inv_transform(chain.T_base), inv_transform(T_opwflange_tip)
+    pre, post = inv_transform(frames[0]), inv_transform(frames[1])
     parts = []
     for a in range(0, max(len(T2), 1), CHUNK):
-        th, ok = _opw_block(chain, opw, T2[a:a + CHUNK], pre, post)
+        th, ok = _opw_block(chain, opw, T2[a:a + CHUNK], pre, post, lower, upper)
         sol, src, per = wind_rows(th, ok, lower, upper)
         parts.append((sol, src % 8, per))
     return _pack(chain, T2, pack_rows(parts, chain.n), batch, True, "opw", verify)
 
 
-def opw_ik_candidates(chain: Chain, opw: OPWParameters, T_opwflange_tip: np.ndarray, lower, upper, T):
+def opw_ik_candidates(chain: Chain, opw: OPWParameters, frames, lower, upper, T):
     """One in-limit representative per OPW branch (no winding expansion): the fast path
     for feasibility searches.
 
@@ -593,13 +716,13 @@ def opw_ik_candidates(chain: Chain, opw: OPWParameters, T_opwflange_tip: np.ndar
     representative is.
     """
     T2, batch = _check_targets(T)
-    pre, post = inv_transform(chain.T_base), inv_transform(T_opwflange_tip)
+    pre, post = inv_transform(frames[0]), inv_transform(frames[1])
     lo, hi = np.asarray(lower, float), np.asarray(upper, float)
     q_out = np.empty((len(T2), 8, 6))
     v_out = np.empty((len(T2), 8), dtype=bool)
     for a in range(0, len(T2), CHUNK):
         Tc = T2[a:a + CHUNK]
-        th, ok = _opw_block(chain, opw, Tc, pre, post)
+        th, ok = _opw_block(chain, opw, Tc, pre, post, lo, hi)
         with np.errstate(invalid="ignore"):
             qn = np.pi - np.mod(np.pi - th, TWO_PI)              # (−π, π]
             qn = np.where(qn < lo - 1e-12, qn + TWO_PI, qn)
@@ -611,47 +734,97 @@ def opw_ik_candidates(chain: Chain, opw: OPWParameters, T_opwflange_tip: np.ndar
     return q_out.reshape(batch + (8, 6)), v_out.reshape(batch + (8,))
 
 
+def _converge(chain, T2, Q0, seeds):
+    """LM from ``Q0 (B·seeds, n)``: solutions folded to (−π, π] ``(B, seeds, n)`` and their mask."""
+    B = T2.shape[0]
+    Tt = np.repeat(T2, seeds, axis=0)
+    q, err = dls_solve(chain, Tt, Q0, iters=800, damping=1e-3, adaptive=True)
+    q = np.pi - np.mod(np.pi - q.reshape(B, seeds, -1), TWO_PI)
+    return q, (err.max(axis=1) <= IK_TOL).reshape(B, seeds)
+
+
 def numeric_ik(chain: Chain, lower, upper, T, seeds: int = 64, rng=None, verify: bool = True):
-    """Damped-least-squares IK from many seeds; not guaranteed to find every solution."""
+    """Levenberg–Marquardt IK from many seeds; not guaranteed to find every solution.
+
+    Round 1 starts from ``seeds`` Halton points of the joint box; round 2 from
+    images of every solution found (each joint turned by π, each joint
+    mirrored, q_j → −q_j, and the wrist flip (q4 + π, −q5, q6 + π)): the
+    branches of a 6R arm are near such images of each other, and their basins next to a singularity are too small for random
+    seeds alone.  Solutions are compared modulo 2π with a tolerance, then every
+    in-limit winding is returned.
+    """
     T2, batch = _check_targets(T)
     B, n = T2.shape[0], chain.n
     lo, hi = np.asarray(lower, float), np.asarray(upper, float)
     from scipy.stats import qmc
     u = qmc.Halton(d=n, seed=0 if rng is None else rng).random(seeds)
     q0 = lo + u * (hi - lo)
-    Q0 = np.broadcast_to(q0, (B, seeds, n)).reshape(-1, n)
-    Tt = np.repeat(T2, seeds, axis=0)
-    q, err = dls_solve(chain, Tt, Q0, iters=100)
-    q = q.reshape(B, seeds, n)
-    ok = (err.max(axis=1) <= IK_TOL).reshape(B, seeds)
-    # fold every solution into (−π, π] windings, then drop duplicates
-    qw = np.pi - np.mod(np.pi - q, TWO_PI)
-    key = np.round(qw / 1e-6).astype(np.int64)
-    dup = np.zeros_like(ok)
-    for i in range(1, seeds):
-        same = np.all(key[:, :i] == key[:, i:i + 1], axis=-1) & ok[:, :i]
-        dup[:, i] = same.any(axis=1)
-    ok &= ~dup
-    sol, src, per = wind_rows(qw, ok, lower, upper)
+    q, ok = _converge(chain, T2, np.broadcast_to(q0, (B, seeds, n)).reshape(-1, n), seeds)
+    ok &= ~_duplicates(q, ok, tol=1e-7)
+    # round 2: images of what was found
+    K = int(ok.sum(axis=1).max(initial=0))
+    if K:
+        order = np.argsort(~ok, axis=1, kind="stable")[:, :K]
+        base = np.take_along_axis(q, order[..., None], axis=1)          # (B, K, n)
+        bok = np.take_along_axis(ok, order, axis=1)
+        var = []
+        for j in range(n):
+            a = base.copy()
+            a[..., j] += np.pi
+            var.append(a)
+            b = base.copy()
+            b[..., j] = -b[..., j]
+            var.append(b)
+        if n >= 3:                                   # the wrist flip of the last three joints
+            c = base.copy()
+            c[..., -3] += np.pi
+            c[..., -2] = -c[..., -2]
+            c[..., -1] += np.pi
+            var.append(c)
+        nv = len(var)
+        V = np.stack(var, axis=2).reshape(B, K * nv, n)                 # (B, K·nv, n)
+        q2, ok2 = _converge(chain, T2, V.reshape(-1, n), K * nv)
+        ok2 &= np.repeat(bok, nv, axis=1)
+        q = np.concatenate([q, q2], axis=1)
+        ok = np.concatenate([ok, ok2], axis=1)
+        ok &= ~_duplicates(q, ok, tol=1e-7)
+    sol, src, per = wind_rows(q, ok, lower, upper)
     return _pack(chain, T2, pack_rows([(sol, np.full(src.size, -1), per)], n), batch, False,
-                 "numeric-dls", verify)
+                 "numeric-lm", verify)
 
 
-def check_opw_consistency(chain: Chain, opw: OPWParameters, n_samples: int = 64) -> np.ndarray:
-    """Calibrate and verify the OPW model against the chain.
+def check_opw_consistency(chain: Chain, opw: OPWParameters, n_samples: int = 64):
+    """Place the OPW model on the chain and verify it.
 
-    Returns the constant ``T_opwflange_tip`` (OPW flange → chain TCP) and
-    raises :class:`InputError` unless the OPW forward kinematics reproduces the
-    chain to 1e-9 over random configurations.
+    The OPW base frame is found from the chain's geometry at the OPW zero pose
+    (θ = 0, i.e. ``q = sign · offset``): its z-axis is the J1 axis (the
+    direction in which θ1 grows), its y-axis the J2 axis, its origin on the J1
+    axis ``c1`` below the J2 axis — so a URDF whose root frame is anywhere, or
+    a base pose, is handled.  Returns ``(T_world_opwbase, T_opwflange_tip)``
+    (the latter: OPW flange → chain TCP) and raises :class:`InputError` unless
+    the OPW forward kinematics then reproduces the chain to 1e-9 over random
+    configurations.
     """
+    q0 = opw.sign_corrections * opw.offsets                     # θ_opw = 0
+    z, p = chain_axes(chain, q0)
+    zb = opw.sign_corrections[0] * z[0]
+    yb = opw.sign_corrections[1] * z[1]
+    yb = yb - (yb @ zb) * zb
+    if np.linalg.norm(yb) < 1e-9:
+        raise InputError("opw: the J2 axis is parallel to the J1 axis; not an ortho-parallel robot")
+    yb /= np.linalg.norm(yb)
+    origin = p[0] + ((p[1] - p[0]) @ zb - opw.c1) * zb
+    P = np.eye(4)
+    P[:3, :3] = np.column_stack([np.cross(yb, zb), yb, zb])
+    P[:3, 3] = origin
     rng = np.random.default_rng(12345)
     q = rng.uniform(-np.pi, np.pi, (n_samples, 6))
     q[0] = 0.0
-    T_chain = inv_transform(chain.T_base) @ chain_fk(chain, q)
+    T_chain = inv_transform(P) @ chain_fk(chain, q)
     T_opw = opw_fk(opw, q * opw.sign_corrections - opw.offsets)
     X = inv_transform(T_opw[0]) @ T_chain[0]
     err = np.abs(T_opw @ X - T_chain).max()
     if err > 1e-9:
         raise InputError(f"opw: parameters do not reproduce the kinematic chain "
                          f"(max FK difference {err:.3e} over random poses, expected ≤ 1e-9)")
-    return X
+    return P, X

@@ -99,7 +99,7 @@ class Robot:
     T_base_chain: np.ndarray
     opw: kin.OPWParameters | None = None
     source: str = ""
-    _T_opw_tip: np.ndarray | None = field(default=None, repr=False)
+    _opw_frames: tuple | None = field(default=None, repr=False)
 
     # ------------------------------------------------------------------ properties
     @property
@@ -153,7 +153,7 @@ class Robot:
         True
         """
         if self.opw is not None:
-            return kin.opw_ik(self.chain, self.opw, self._T_opw_tip, self.lower, self.upper,
+            return kin.opw_ik(self.chain, self.opw, self._opw_frames, self.lower, self.upper,
                               T_world_tcp, verify=verify)
         return kin.numeric_ik(self.chain, self.lower, self.upper, T_world_tcp)
 
@@ -170,11 +170,15 @@ class Robot:
         ((8, 6), 6)
         """
         if self.opw is not None:
-            q, v = kin.opw_ik_candidates(self.chain, self.opw, self._T_opw_tip, self.lower,
+            q, v = kin.opw_ik_candidates(self.chain, self.opw, self._opw_frames, self.lower,
                                          self.upper, T_world_tcp)
             return q, v, np.broadcast_to(np.arange(8), v.shape)
         s = self.ik(np.asarray(T_world_tcp)[None] if np.ndim(T_world_tcp) == 2 else T_world_tcp)
         q, v, b = s.q, s.valid, s.branch
+        if q.shape[-2] == 0:                 # nothing reached anywhere: one empty slot, not zero
+            q = np.full(q.shape[:-2] + (1, self.n), np.nan)
+            v = np.zeros(v.shape[:-1] + (1,), dtype=bool)
+            b = np.full(b.shape[:-1] + (1,), -1)
         if np.ndim(T_world_tcp) == 2:
             q, v, b = q[0], v[0], b[0]
         return q, v, b
@@ -236,13 +240,30 @@ class Robot:
         k = check_positive(k, "stiffness", (self.n,))
         return replace(self, stiffness=k, stiffness_source=source)
 
+    def with_opw(self, opw: kin.OPWParameters) -> "Robot":
+        """The same robot with the closed-form OPW inverse kinematics (complete, all branches).
+
+        ``opw`` uses the ROS-Industrial ``opw_kinematics`` convention
+        ``q = sign · (θ_opw + offset)``; it must reproduce this robot's chain (checked to
+        1e-9 over random poses, else :class:`InputError`) — e.g. a URDF plus the
+        parameters of its ``opw_parameters_*.yaml``.
+
+        >>> r = load_robot("fanuc_m10ia")
+        >>> u = load_robot(data_root() / "scenarios/robots/fanuc_m10ia/m10ia.urdf").with_opw(r.opw)
+        >>> u.ik(u.fk([0.1, 0.2, -0.3, 0.4, 0.5, 0.6])).complete
+        True
+        """
+        if self.n != 6:
+            raise InputError(f"robot {self.name!r}: OPW kinematics needs 6 joints, it has {self.n}")
+        return self._rebuild(opw=opw)
+
     def _rebuild(self, **kw) -> "Robot":
         r = replace(self, **kw)
         chain = self.chain.replace(T_base=r.T_world_base @ r.T_base_chain,
                                    T_tip=r.T_last_flange @ r.T_flange_tcp)
         r = replace(r, chain=chain)
         if r.opw is not None:
-            object.__setattr__(r, "_T_opw_tip", kin.check_opw_consistency(chain, r.opw))
+            object.__setattr__(r, "_opw_frames", kin.check_opw_consistency(chain, r.opw))
         return r
 
     def require_stiffness(self) -> np.ndarray:

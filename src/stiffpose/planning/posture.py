@@ -42,6 +42,8 @@ from ..workspace import sphere_directions
 GAMMA_STEP = 2.5
 #: collision lower bounds are computed for this many γ values at a time
 _LB_CHUNK = 16
+#: local refinements (IPOPT) per hole with a tilt cone, a free axis or an off-axis TCP
+REFINE_STARTS = 8
 
 
 @dataclass(frozen=True, eq=False)
@@ -284,6 +286,32 @@ class _Search:
         return None
 
 
+def _seeds(sr, free_at, k: int) -> list:
+    """Starts for the local refinement: sampled local minima of the objective over the direction
+    neighbourhood graph, one list over all branch slots, best first, collision-free (k at most).
+
+    Returns ``[(objective, d, s, q), …]``.  The deflection over the sphere of tool directions
+    has narrow valleys (the load line through joint axes), so refining only the best sample
+    misses the optimum; every basin with a sampled minimum gets its own start.
+    """
+    obj = sr.obj.min(axis=1)                                   # (D, S): best γ per direction, branch
+    D = len(sr.dirs)
+    if D < 2:
+        return []
+    from scipy.spatial import cKDTree
+    _, nb = cKDTree(sr.dirs).query(sr.dirs, k=min(9, D))
+    is_min = np.isfinite(obj) & (obj <= obj[nb].min(axis=1))
+    cand = np.argwhere(is_min)
+    out = []
+    for d, s in cand[np.argsort(obj[is_min], kind="stable")]:
+        hit = free_at(d, s)
+        if hit is not None:
+            out.append((hit[0], int(d), int(s), hit[1]))
+            if len(out) >= k:
+                break
+    return out
+
+
 def _order(obj: np.ndarray, q: np.ndarray) -> np.ndarray:
     """Flat candidate order: objective first (ties within 1e-9 relative — e.g. the
     wrist-flip twins — count as equal), then the least joint travel from q = 0."""
@@ -429,6 +457,19 @@ def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0
                 return float(oo[di, g, s]), int(d_sel[di]), int(s), hit[0], hit[1]
         return None
 
+    def best_free_at(d, s_):
+        """Collision-free sampled posture of direction d, branch slot s_ (best γ), or None."""
+        if on_axis:
+            hit = sr.free(int(d), int(s_), fine)
+            return None if hit is None else (float(sr.obj[d, 0, s_]), hit[0])
+        for g_ in np.argsort(sr.obj[d, :, s_]):
+            if not np.isfinite(sr.obj[d, g_, s_]):
+                return None
+            hit = sr.free(int(d), int(s_), np.array([sr.gam0[g_]]))
+            if hit is not None:
+                return float(sr.obj[d, g_, s_]), hit[0]
+        return None
+
     all_d = np.arange(len(dirs))
     best = best_free(all_d)
     ref = np.array([0])      # the exact axis (or straight down) is direction 0
@@ -448,18 +489,23 @@ def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0
     can_improve = (tilt > 0) or hole.axis is None or not on_axis
     if refine and can_improve:
         from .refine import refine as ipopt
-        qr, rstatus = ipopt(robot, q, hole.point, n_ref if hole.axis is not None else np.zeros(3),
-                            cos_tilt if hole.axis is not None else -1.0, hole.thrust, hole.torque,
-                            objective, scene.singularity)
-        if qr is not None:
+        axis_t = n_ref if hole.axis is not None else np.zeros(3)
+        ct = cos_tilt if hole.axis is not None else -1.0
+        starts = [(obj, di, s, q)] + [st for st in _seeds(sr, best_free_at, REFINE_STARTS) if st[1:3] != (di, s)]
+        for o0, d0, s0, q0 in starts[:REFINE_STARTS]:
+            qr, st = ipopt(robot, q0, hole.point, axis_t, ct, hole.thrust, hole.torque, objective,
+                           scene.singularity)
+            if qr is None:
+                rstatus = rstatus or st
+                continue
             qr = np.clip(qr, robot.lower, robot.upper)
-            br0 = int(sr.branch[di, 0, s])
             chk = _verify(scene, hole, qr, n_ref if hole.axis is not None else None, cos_tilt)
-            if chk is not None and _branch_of(robot, qr) == br0:
-                d_r = chk[0][:3, 2]
-                o_r = float(predicted_objective(robot, qr, d_r, hole.wrench(d_r), objective)[0])
-                if o_r < obj * (1 - 1e-9):
-                    q, obj, refined = qr, o_r, True
+            if chk is None or _branch_of(robot, qr) != int(sr.branch[d0, 0, s0]):
+                continue
+            d_r = chk[0][:3, 2]
+            o_r = float(predicted_objective(robot, qr, d_r, hole.wrench(d_r), objective)[0])
+            if o_r < obj * (1 - 1e-9):
+                q, obj, di, s, refined, rstatus = qr, o_r, d0, s0, True, st
     chk = _verify(scene, hole, q, n_ref if hole.axis is not None else None, cos_tilt)
     if chk is None:  # pragma: no cover - the exact filters above make this unreachable
         return PostureResult("infeasible", "the best candidate failed exact verification", hole, objective,

@@ -1,0 +1,99 @@
+"""Published OPW parameter sets of other robots, as URDF chains written here (no stiffpose import),
+and the OPW forward kinematics of Brandstötter, Angerer & Hofbaur (2014) written from the paper."""
+
+from __future__ import annotations
+
+import numpy as np
+
+# a1, a2, b, c1, c2, c3, c4 [m]; offsets [rad]; sign corrections (ROS-Industrial opw_kinematics sets)
+OPW_SETS = {
+    "abb_irb2400": dict(a1=0.100, a2=-0.135, b=0.0, c1=0.615, c2=0.705, c3=0.755, c4=0.085,
+                        offsets=[0, 0, -np.pi / 2, 0, 0, 0], signs=[1, 1, 1, 1, 1, 1]),
+    "kuka_kr6_r700": dict(a1=0.025, a2=-0.035, b=0.0, c1=0.400, c2=0.315, c3=0.365, c4=0.080,
+                          offsets=[0, -np.pi / 2, 0, 0, 0, 0], signs=[-1, 1, 1, -1, 1, -1]),
+    "staubli_tx40": dict(a1=0.0, a2=0.0, b=0.035, c1=0.320, c2=0.225, c3=0.225, c4=0.065,
+                         offsets=[0, 0, -np.pi / 2, 0, 0, 0], signs=[1, 1, 1, 1, 1, 1]),
+}
+
+
+def opw_fk(p, theta):
+    """OPW base → flange for OPW joint angles θ (6,) (the paper's eqs., independent of stiffpose)."""
+    t1, t2, t3, t4, t5, t6 = theta
+    x = p["a1"] + p["c2"] * np.sin(t2) + p["c3"] * np.sin(t2 + t3) + p["a2"] * np.cos(t2 + t3)
+    z = p["c1"] + p["c2"] * np.cos(t2) + p["c3"] * np.cos(t2 + t3) - p["a2"] * np.sin(t2 + t3)
+
+    def rz(a):
+        c, s = np.cos(a), np.sin(a)
+        return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+
+    def ry(a):
+        c, s = np.cos(a), np.sin(a)
+        return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
+
+    R = rz(t1) @ ry(t2 + t3) @ rz(t4) @ ry(t5) @ rz(t6)
+    C = rz(t1) @ np.array([x, p["b"], z])
+    T = np.eye(4)
+    T[:3, :3] = R
+    T[:3, 3] = C + p["c4"] * R[:, 2]
+    return T
+
+
+def public_to_opw(p, q):
+    """θ_opw = sign · q − offset (the opw_kinematics convention)."""
+    return np.asarray(p["signs"], float) * np.asarray(q, float) - np.asarray(p["offsets"], float)
+
+
+def urdf(p, lower, upper, name="opw_robot") -> str:
+    """A URDF whose joint coordinates are the *public* ones of the OPW set and whose tool0 is the
+    OPW flange: joint i turns about ±(OPW axis) by sign_i, with the offset in the joint origin."""
+    s, o = p["signs"], p["offsets"]
+    axes = ["0 0 1", "0 1 0", "0 1 0", "0 0 1", "0 1 0", "0 0 1"]
+    # joint origins at q = 0 follow θ = −offset: fold Rz/Ry(−offset) into the origins
+    origins = [(0, 0, 0), (p["a1"], 0, p["c1"]), (0, p["b"], p["c2"]), (p["a2"], 0, p["c3"]), (0, 0, 0), (0, 0, 0)]
+    rpys = []
+    for i in range(6):
+        a = -o[i]
+        rpys.append((0, 0, a) if axes[i] == "0 0 1" else (0, a, 0))
+    out = [f'<robot name="{name}">', '<link name="base_link"/>']
+    for i in range(6):
+        out.append(f'<link name="link_{i + 1}"/>')
+    out.append('<link name="tool0"/>')
+    # the rotation by −offset must act after the joint rotation; chain it as a fixed pre-rotation
+    # of the child: origin(i) · R_axis(sign·q) · R_axis(−offset) = origin(i) · R_axis(−offset) · R_axis(sign·q)
+    for i in range(6):
+        parent = "base_link" if i == 0 else f"link_{i}"
+        ax = " ".join(str(float(v) * s[i]) for v in axes[i].split())
+        x, y, z = origins[i]
+        r, pp, yy = rpys[i]
+        out.append(f'<joint name="joint_{i + 1}" type="revolute"><parent link="{parent}"/>'
+                   f'<child link="link_{i + 1}"/><origin xyz="{x} {y} {z}" rpy="{r} {pp} {yy}"/>'
+                   f'<axis xyz="{ax}"/><limit lower="{lower[i]}" upper="{upper[i]}" effort="0" velocity="1"/></joint>')
+    out.append(f'<joint name="tool0_joint" type="fixed"><parent link="link_6"/><child link="tool0"/>'
+               f'<origin xyz="0 0 {p["c4"]}" rpy="0 0 0"/></joint>')
+    out.append("</robot>")
+    return "\n".join(out)
+
+
+# Universal Robots UR5 (standard DH; not OPW: its wrist is not spherical)
+UR5_DH = [  # d, a, alpha
+    (0.089159, 0.0, np.pi / 2), (0.0, -0.425, 0.0), (0.0, -0.39225, 0.0),
+    (0.10915, 0.0, np.pi / 2), (0.09465, 0.0, -np.pi / 2), (0.0823, 0.0, 0.0)]
+
+
+def ur5_urdf(limit: float = 2 * np.pi) -> str:
+    """The UR5 as a URDF: each link frame is its DH frame, joints turn about z."""
+    out = ['<robot name="ur5">', '<link name="base_link"/>'] + [f'<link name="link_{i + 1}"/>' for i in range(6)]
+    out.append('<link name="tool0"/>')
+    prev = (0.0, 0.0, 0.0)
+    for i in range(6):
+        d, a, al = prev
+        parent = "base_link" if i == 0 else f"link_{i}"
+        out.append(f'<joint name="joint_{i + 1}" type="revolute"><parent link="{parent}"/><child link="link_{i + 1}"/>'
+                   f'<origin xyz="{a} 0 {d}" rpy="{al} 0 0"/><axis xyz="0 0 1"/>'
+                   f'<limit lower="{-limit}" upper="{limit}" effort="0" velocity="1"/></joint>')
+        prev = UR5_DH[i]
+    d, a, al = prev
+    out.append(f'<joint name="tool0_joint" type="fixed"><parent link="link_6"/><child link="tool0"/>'
+               f'<origin xyz="{a} 0 {d}" rpy="{al} 0 0"/></joint>')
+    out.append("</robot>")
+    return "\n".join(out)
