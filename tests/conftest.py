@@ -22,3 +22,7 @@ def root():
 def random_q(robot, n, seed=0):
     rng = np.random.default_rng(seed)
     return rng.uniform(robot.lower, robot.upper, (n, robot.n))
+
+import sys  # noqa: E402
+
+sys.path.insert(0, str(ROOT / "benchmarks"))   # dense_search: the planner-free reference search
