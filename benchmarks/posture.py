@@ -1,16 +1,22 @@
 """Posture planner: speed, quality against a dense brute force, and the dissertation study.
 
-    python benchmarks/posture.py [--holes 1000] [--quality 20] [--study --plot docs/figures/posture_gains.png]
+    python benchmarks/posture.py [--holes 1000] [--quality 20] [--free 125] [--study --plot docs/figures/posture_gains.png]
 
 Speed: median per hole (one core) on random holes of the bundled cell
 (worktable top, drilled down; fixture face, drilled along +x), and a batch of
 --holes holes. Quality: the planner against an independent brute force —
 0.5° steps of γ, all IK branches and windings, the same constraints (exact
 collision decisions) — on --quality random holes.
+Free axis and tilt cones (--free N): the planner against benchmarks/dense_search.py
+(1° direction grid, every branch and winding, Nelder–Mead refinement; imports
+nothing from stiffpose.planning) on N points of the dissertation's grid (free
+axis, the study scene) and on --quality random holes with a 15° cone (bundled cell).
 Study (--study): on the dissertation's 125-point grid with its bare flange and
-60 N along the tool axis, the optimal free-axis posture against its
-"non-dexterous" posture (tool down, γ = 0) and against the best of five
-postures sampled in its estimated dexterous zone.
+60 N along the tool axis, the floor as the only obstacle, the optimal free-axis
+posture against its "non-dexterous" posture (tool down, γ = 0) and against the
+best of five postures sampled in its estimated dexterous zone — and how fragile
+the optimum is: its gain under a 10 % lateral force in the worst direction, and
+its worst-case compliance F·σ_max against the dissertation's posture.
 """
 
 from __future__ import annotations
@@ -25,7 +31,9 @@ import numpy as np
 import stiffpose as sp
 from stiffpose.frames import abg_to_matrix, rot_z, transform
 from stiffpose.robot import data_root
-from stiffpose.scenario import bare_scenario
+from stiffpose.scenario import Geometry, bare_scenario
+
+from dense_search import dense_search
 
 CELL = data_root() / "scenarios/cells/m10ia_drilling_cell.toml"
 
@@ -94,6 +102,61 @@ def speed_and_quality(a):
           f"({time.perf_counter() - t:.0f} s)")
 
 
+def study_scene(robot):
+    """The dissertation's rig: bare flange; the floor (z = 0) is the only obstacle."""
+    floor = Geometry("floor", transform(p=[0.3, 0.0, -0.025]), size=np.array([4.0, 4.0, 0.05]))
+    return bare_scenario(robot).with_obstacles([floor])
+
+
+def free_quality(a):
+    robot = sp.load_robot("fanuc_m10ia")
+    scene = study_scene(robot)
+    grid = sp.thesis_grid()
+    idx = np.linspace(0, len(grid) - 1, min(a.free, len(grid))).round().astype(int)
+    gaps, tp = [], []
+    t0 = time.perf_counter()
+    for i in idx:
+        t = time.perf_counter()
+        r = sp.plan_posture(scene, sp.Hole(grid[i], None, thrust=60.0), baselines=False)
+        tp.append(time.perf_counter() - t)
+        ref, _ = dense_search(robot, grid[i], 60.0, step_deg=1.0, scene=scene)
+        gaps.append(r.objective / ref - 1.0)
+    g = np.array(gaps)
+    print(f"free axis vs dense search (1° grid + refinement), {len(g)} grid points: max gap {100 * g.max():+.3f} %, "
+          f"median {100 * np.median(g):+.3f} %, {(g > 0.005).sum()} above 0.5 %; planner median "
+          f"{np.median(tp):.2f} s per hole ({time.perf_counter() - t0:.0f} s in all)")
+    cell = sp.load_scenario(CELL)
+    gaps, tp = [], []
+    for h in random_holes(a.quality, np.random.default_rng(3)):
+        t = time.perf_counter()
+        r = sp.plan_posture(cell, h, tilt_deg=15.0, baselines=False)
+        tp.append(time.perf_counter() - t)
+        ref, _ = dense_search(cell.robot, h.point, h.thrust, h.torque, axis=h.axis, tilt_deg=15.0, step_deg=1.0,
+                              scene=cell)
+        if r.status != "optimal":
+            assert not np.isfinite(ref), "planner missed a feasible hole"
+            continue
+        gaps.append(r.objective / ref - 1.0)
+    g = np.array(gaps)
+    print(f"15° tilt cone vs dense search (1° cap grid + refinement), {len(g)} feasible holes: max gap "
+          f"{100 * g.max():+.3f} %, median {100 * np.median(g):+.3f} %; planner median {np.median(tp):.2f} s per hole")
+
+
+def worst_lateral(robot, q, F, rho, n_phi=720):
+    """max over the direction φ of a lateral force ρF ⟂ the tool axis of ‖δp‖ [m] (thrust F along it)."""
+    T = robot.fk(q)
+    d, e1, e2 = T[:3, 2], T[:3, 0], T[:3, 1]
+    phi = np.linspace(0, 2 * np.pi, n_phi, endpoint=False)
+    f = -F * d + rho * F * (np.cos(phi)[:, None] * e1 + np.sin(phi)[:, None] * e2)
+    w = np.hstack([f, np.zeros((n_phi, 3))])
+    return float(np.linalg.norm(sp.deflection(robot, np.broadcast_to(q, (n_phi, 6)), w)[:, :3], axis=1).max())
+
+
+def sigma_max(robot, q, F):
+    C = sp.compliance(robot, q)[:3, :3]
+    return F * float(np.linalg.eigvalsh(0.5 * (C + C.T))[-1])
+
+
 def five_postures(robot, p):
     """The dissertation's five sampled postures: its zone estimate's centre and ± half its half-ranges."""
     z = sp.thesis_zone(robot, p, np.zeros(1), np.zeros(1))
@@ -119,7 +182,7 @@ def best_at(cell, p, alpha, beta, F):
 
 def study(a):
     robot = sp.load_robot("fanuc_m10ia")
-    cell = bare_scenario(robot)
+    cell = study_scene(robot)
     F = 60.0
     grid = sp.thesis_grid()
     qn = sp.thesis_postures(robot)
@@ -131,7 +194,10 @@ def study(a):
         nd_ok = bool(sp.singularity_margins(robot, q0).ok())
         five = min(best_at(cell, p, al, be, F) for al, be in five_postures(robot, p))
         r = sp.plan_posture(cell, sp.Hole(p, None, thrust=F, torque=0.0))
-        rows.append((np.hypot(p[0], p[1]), p[2], nd, nd_ok, five, r.objective if r.status == "optimal" else np.nan))
+        ok = r.status == "optimal"
+        rows.append((np.hypot(p[0], p[1]), p[2], nd, nd_ok, five, r.objective if ok else np.nan,
+                     worst_lateral(robot, q0, F, 0.1), worst_lateral(robot, r.q, F, 0.1) if ok else np.nan,
+                     sigma_max(robot, q0, F), sigma_max(robot, r.q, F) if ok else np.nan))
     R = np.array(rows, float)
     print(f"\nstudy: {len(R)} grid points in {time.perf_counter() - t:.0f} s; deflection under 60 N along the tool axis")
     g_nd = 1 - R[:, 5] / R[:, 2]
@@ -141,6 +207,11 @@ def study(a):
           f"{int((R[:, 3] == 0).sum())} non-dexterous postures violate a singularity margin")
     print(f"  optimal vs best of the 5 sampled zone postures: median gain {100 * np.nanmedian(g_5[np.isfinite(R[:, 4])]):.0f} %, "
           f"range {100 * np.nanmin(g_5):.0f} … {100 * np.nanmax(g_5[np.isfinite(R[:, 4])]):.0f} %")
+    g_lat = 1 - R[:, 7] / R[:, 6]
+    print(f"  fragility: with a 10 % lateral force in its worst direction the median gain over the "
+          f"non-dexterous posture is {100 * np.nanmedian(g_lat):.0f} % (nominal {100 * np.nanmedian(g_nd):.0f} %); "
+          f"worst-case compliance F·σ_max is worse than the non-dexterous posture's at "
+          f"{int(np.nansum(R[:, 9] > R[:, 8]))} of {len(R)} points")
     for rr in np.unique(np.round(R[:, 0], 2)):
         m = np.isclose(R[:, 0], rr)
         print(f"  r = {rr:.1f} m: median µm  non-dexterous {np.median(R[m, 2]) * 1e6:6.2f}  best-of-5 "
@@ -171,12 +242,15 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--holes", type=int, default=1000)
     ap.add_argument("--quality", type=int, default=20)
+    ap.add_argument("--free", type=int, default=0, help="grid points for the free-axis quality check")
     ap.add_argument("--study", action="store_true")
     ap.add_argument("--no-speed", action="store_true")
     ap.add_argument("--plot", default=None)
     a = ap.parse_args()
     if not a.no_speed:
         speed_and_quality(a)
+    if a.free:
+        free_quality(a)
     if a.study:
         study(a)
 

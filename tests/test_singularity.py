@@ -53,3 +53,43 @@ def test_ok_uses_margins(robot):
 def test_limits_validated():
     with pytest.raises(ValueError, match="limits.wrist_deg"):
         sp.SingularityLimits(wrist_deg=-1.0)
+
+
+# ---------------------------------------------------------------- any robot
+def test_ur5_exact_singularity_is_not_ok(tmp_path):
+    import opw_robots as O
+    f = tmp_path / "ur5.urdf"
+    f.write_text(O.ur5_urdf())
+    ur = sp.load_robot(f)
+    assert not ur.spherical_wrist
+    q = np.array([0.4, 0.99357, 1.0, 0.3, 1.2, 0.5])
+    m = sp.singularity_margins(ur, q)
+    assert np.isnan(m.shoulder) and np.isnan(m.elbow)
+    assert np.linalg.svd(ur.jacobian(q), compute_uv=False)[-1] < 1e-4
+    assert not m.ok()
+    # away from singularities the UR5 is fine, and ok() agrees with the planners' test
+    rng = np.random.default_rng(0)
+    qs = rng.uniform(-np.pi, np.pi, (200, 6))
+    from stiffpose.singularity import within_margins
+    np.testing.assert_array_equal(sp.singularity_margins(ur, qs).ok(), within_margins(ur, qs))
+    assert 0.3 < within_margins(ur, qs).mean() < 1.0
+
+
+def test_wrist_is_the_angle_between_j4_and_j6_for_other_conventions(tmp_path):
+    """An OPW robot with its own offsets and signs: the wrist measure follows θ5, not q5."""
+    import opw_robots as O
+    import oracle
+    p = O.OPW_SETS["kuka_kr6_r700"]
+    f = tmp_path / "kr6.urdf"
+    f.write_text(O.urdf(p, [-3] * 6, [3] * 6))
+    r = sp.load_robot(f)
+    assert r.spherical_wrist
+    q = random_q(r, 50, seed=4)
+    th = O.public_to_opw(p, q)
+    m = sp.singularity_margins(r, q)
+    np.testing.assert_allclose(m.wrist, np.abs(np.sin(th[:, 4])), atol=1e-12)
+    # shoulder: the wrist centre (flange − c4 along the tool axis) from the J1 axis, by the oracle's FK
+    for qi, s in zip(q[:10], m.shoulder[:10]):
+        T = oracle.link_poses(qi, str(f))["tool0"]
+        wc = T[:3, 3] - p["c4"] * T[:3, 2]
+        assert s == pytest.approx(np.hypot(wc[0], wc[1]), abs=1e-12)

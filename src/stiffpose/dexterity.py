@@ -18,7 +18,7 @@ import numpy as np
 from .checks import check_array
 from .errors import InputError
 from .frames import abg_to_matrix, transform
-from .singularity import SingularityLimits, joint_margins, margins_ok
+from .singularity import SingularityLimits, within_margins
 
 OBJECTIVES = ("norm", "lateral", "worst_case")
 
@@ -189,8 +189,7 @@ def evaluate_directions(robot, point, alpha, beta, gamma, wrench=None, limits=No
     K, S = valid.shape
     feas = valid.copy()
     if feas.any():
-        w_, s_, e_ = joint_margins(robot, q[feas])
-        feas[feas] = margins_ok(w_, s_, e_, limits)
+        feas[feas] = within_margins(robot, q[feas], limits)
     obj = np.where(feas, 0.0, np.inf)
     if wrench is not None and feas.any():
         Rf = np.repeat(R.reshape(-1, 3, 3), S, axis=0).reshape(K, S, 3, 3)[feas]

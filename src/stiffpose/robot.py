@@ -82,6 +82,9 @@ class Robot:
         Flange in the chain's last frame.
     opw : OPWParameters or None
         Present when the robot has the closed-form ortho-parallel IK.
+    spherical_wrist : bool
+        The J4–J6 axes meet in a point and J2 ∥ J3 (set from the chain): the
+        singularity margins are then per type (:mod:`stiffpose.singularity`).
     """
 
     name: str
@@ -100,6 +103,7 @@ class Robot:
     opw: kin.OPWParameters | None = None
     source: str = ""
     _opw_frames: tuple | None = field(default=None, repr=False)
+    spherical_wrist: bool = False
 
     # ------------------------------------------------------------------ properties
     @property
@@ -261,7 +265,8 @@ class Robot:
         r = replace(self, **kw)
         chain = self.chain.replace(T_base=r.T_world_base @ r.T_base_chain,
                                    T_tip=r.T_last_flange @ r.T_flange_tcp)
-        r = replace(r, chain=chain)
+        from .singularity import spherical_wrist
+        r = replace(r, chain=chain, spherical_wrist=spherical_wrist(chain))
         if r.opw is not None:
             object.__setattr__(r, "_opw_frames", kin.check_opw_consistency(chain, r.opw))
         return r

@@ -22,6 +22,7 @@ world = the robot base frame unless ``[robot]`` gives a base pose)::
     wrist_deg = 10.0
     shoulder_m = 0.10
     elbow_deg = 5.0
+    inv_condition = 0.01            # arm margin of robots without a spherical wrist
 
 Every field is validated; errors name the file, the field and what was expected.
 """
@@ -208,12 +209,14 @@ def load_scenario(path) -> Scenario:
     lim = _table(doc, "limits", where)
     lw = f"{where}: limits"
     for k in lim:
-        if k not in ("clearance", "wrist_deg", "shoulder_m", "elbow_deg"):
-            raise InputError(f"{lw}: unknown field '{k}'; expected clearance, wrist_deg, shoulder_m, elbow_deg")
+        if k not in ("clearance", "wrist_deg", "shoulder_m", "elbow_deg", "inv_condition"):
+            raise InputError(f"{lw}: unknown field '{k}'; expected clearance, wrist_deg, shoulder_m, elbow_deg, "
+                             f"inv_condition")
     clearance = _num(lim.get("clearance", 0.01), f"{lw}.clearance", nonneg=True)
     sl = SingularityLimits(wrist_deg=_num(lim.get("wrist_deg", 10.0), f"{lw}.wrist_deg", nonneg=True),
                            shoulder_m=_num(lim.get("shoulder_m", 0.10), f"{lw}.shoulder_m", nonneg=True),
-                           elbow_deg=_num(lim.get("elbow_deg", 5.0), f"{lw}.elbow_deg", nonneg=True))
+                           elbow_deg=_num(lim.get("elbow_deg", 5.0), f"{lw}.elbow_deg", nonneg=True),
+                           inv_condition=_num(lim.get("inv_condition", 0.01), f"{lw}.inv_condition", nonneg=True))
     return Scenario(robot, tuple(tool), tuple(obs), clearance, sl, where, str(doc.get("name", p.stem)))
 
 

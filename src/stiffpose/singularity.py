@@ -1,15 +1,25 @@
 """Singularity measures and margins (method.md §4), batched over leading axes.
 
-For a 6R arm with a spherical wrist (the M-10iA):
+Measured from the geometry of the joint axes, so they hold for any 6R chain
+and any joint-coordinate convention (not only for the M-10iA's q5 zero):
 
-* wrist    ``|sin q5|`` — the wrist axes J4 and J6 align at q5 ∈ {0, ±π};
-* shoulder the distance [m] of the wrist centre (the point of the J5 axis
-  the chain puts at the wrist) from the J1 axis;
-* elbow    the angle [rad] at J3 between J2 and the wrist centre; 0 (folded)
-  and π (stretched) are singular.
+* wrist    the sine of the angle between the J4 and J6 axes, ``|z4 × z6|``
+  — they align at the wrist singularity (``|sin q5|`` for the M-10iA and
+  every arm whose J5 is perpendicular to J4 and J6);
+* shoulder the distance [m] of the wrist centre (where the J4, J5 and J6 axes
+  meet) from the J1 axis;
+* elbow    the angle [rad] at J3 between J2 and the wrist centre, in the plane
+  perpendicular to the (parallel) J2 and J3 axes; 0 (folded) and π
+  (stretched) are singular.
 
-plus Yoshikawa's manipulability ``sqrt(det(J Jᵀ))`` and the inverse condition
-number of J with its translational rows divided by a characteristic length.
+Robots with that structure (``robot.spherical_wrist``: the J4–J6 axes meet
+in a point at every posture, J2 ∥ J3) use the three per-type margins.  For
+chains without it (a UR-type offset wrist, a 7-axis arm) shoulder and elbow
+are not defined (NaN) and the margin on the arm is the inverse condition
+number of the scaled Jacobian (``SingularityLimits.inv_condition``), which
+vanishes at every singularity.  Reported beside them: Yoshikawa's
+manipulability ``sqrt(det(J Jᵀ))`` and that inverse condition number (J with
+its translational rows divided by a characteristic length).
 """
 
 from __future__ import annotations
@@ -27,17 +37,20 @@ from .errors import InputError
 class SingularityLimits:
     """Minimum margins (defaults of method.md §4).
 
-    wrist_deg : q5 at least this far from 0 and ±180° [deg]
+    wrist_deg : J4 and J6 axes at least this far from aligned (q5 from 0 and ±180°) [deg]
     shoulder_m : wrist centre at least this far from the J1 axis [m]
     elbow_deg : elbow angle within [elbow_deg, 180 − elbow_deg] [deg]
+    inv_condition : minimum inverse condition number of the scaled Jacobian, the arm's
+        margin for robots without a spherical wrist [-]
     """
 
     wrist_deg: float = 10.0
     shoulder_m: float = 0.10
     elbow_deg: float = 5.0
+    inv_condition: float = 0.01
 
     def __post_init__(self):
-        for name in ("wrist_deg", "shoulder_m", "elbow_deg"):
+        for name in ("wrist_deg", "shoulder_m", "elbow_deg", "inv_condition"):
             v = getattr(self, name)
             if not isinstance(v, (int, float)) or not np.isfinite(v) or v < 0:
                 raise InputError(f"limits.{name}: expected a finite number ≥ 0, got {v!r}")
@@ -49,7 +62,8 @@ class SingularityLimits:
 class SingularityMargins:
     """Per-pose singularity measures, each an array of the batch shape.
 
-    wrist : |sin q5| [-];  shoulder : [m];  elbow : [rad] in [0, π];
+    wrist : |z4 × z6| (= |sin q5| for the M-10iA) [-];  shoulder : [m];  elbow : [rad] in
+    [0, π] (both NaN without a spherical wrist);
     manipulability : sqrt(det J Jᵀ) [m³];  inv_condition : σ_min/σ_max of the
     scaled Jacobian [-].
     """
@@ -61,8 +75,11 @@ class SingularityMargins:
     inv_condition: np.ndarray
 
     def ok(self, limits: SingularityLimits = SingularityLimits()) -> np.ndarray:
-        """Bool array: every per-type margin respected."""
-        return margins_ok(self.wrist, self.shoulder, self.elbow, limits)
+        """Bool array: every margin respected — the per-type ones where shoulder and elbow are
+        defined (a spherical wrist), else the wrist and the Jacobian's inverse condition number."""
+        geo = margins_ok(self.wrist, self.shoulder, self.elbow, limits)
+        jac = (self.wrist >= np.sin(np.deg2rad(limits.wrist_deg))) & (self.inv_condition >= limits.inv_condition)
+        return np.where(np.isnan(self.shoulder), jac, geo)
 
     def violated(self, limits: SingularityLimits = SingularityLimits()) -> dict:
         """Which margins fail, as bool arrays by name."""
@@ -77,13 +94,51 @@ class SingularityMargins:
                 "inv_condition": self.inv_condition.tolist()}
 
 
+def spherical_wrist(chain) -> bool:
+    """True when the last three joint axes meet in one point and J2 ∥ J3 at random postures
+    (the structure the per-type measures need).
+
+    >>> import stiffpose as sp
+    >>> spherical_wrist(sp.load_robot("fanuc_m10ia").chain)
+    True
+    """
+    if chain.n != 6:
+        return False
+    q = np.random.default_rng(7).uniform(-np.pi, np.pi, (8, 6))
+    z, p = kin.chain_axes(chain, q)
+    c45 = _closest_on(p[:, 4], z[:, 4], p[:, 3], z[:, 3])
+    c56 = _closest_on(p[:, 4], z[:, 4], p[:, 5], z[:, 5])
+    meet = np.all(np.isfinite(c45)) and np.abs(c45 - c56).max() < 1e-9
+    d4 = np.linalg.norm(np.cross(c45 - p[:, 3], z[:, 3]), axis=-1).max()
+    d6 = np.linalg.norm(np.cross(c45 - p[:, 5], z[:, 5]), axis=-1).max()
+    parallel = np.linalg.norm(np.cross(z[:, 1], z[:, 2]), axis=-1).max() < 1e-9
+    return bool(meet and d4 < 1e-9 and d6 < 1e-9 and parallel)
+
+
+def _closest_on(pa, za, pb, zb):
+    """Point of line a (point pa, unit direction za) closest to line b, ``(..., 3)`` (NaN if parallel)."""
+    w = pa - pb
+    c = np.sum(za * zb, axis=-1)
+    den = 1.0 - c * c
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t = (c * np.sum(zb * w, axis=-1) - np.sum(za * w, axis=-1)) / den
+    t = np.where(den > 1e-12, t, np.nan)
+    return pa + t[..., None] * za
+
+
 def arm_measures(robot, q):
     """TCP positions and the position-dependent measures in one blocked walk of the chain.
 
     ``q (..., 6)`` → ``tcp (..., 3)`` [m], ``shoulder (...)`` [m], ``elbow (...)`` [rad]
-    (see :func:`singularity_margins`). The shared kernel of :func:`joint_margins`
-    and :func:`stiffpose.workspace_cloud`.
+    (see :func:`singularity_margins`; NaN for a robot without a spherical wrist).  The
+    shared kernel of :func:`joint_margins` and :func:`stiffpose.workspace_cloud`.
     """
+    tcp, _, shoulder, elbow = _measures(robot, q)
+    return tcp, shoulder, elbow
+
+
+def _measures(robot, q):
+    """``(tcp, wrist, shoulder, elbow)`` from one blocked walk of the chain."""
     if robot.n != 6:
         raise InputError(f"robot {robot.name!r}: singularity measures need 6 joints, it has {robot.n}")
     q = np.asarray(q, float)
@@ -91,25 +146,53 @@ def arm_measures(robot, q):
     q2 = np.nan_to_num(q.reshape(-1, 6))
     N = len(q2)
     tcp = np.empty((N, 3))
-    shoulder = np.empty(N)
-    elbow = np.empty(N)
+    wrist = np.empty(N)
+    shoulder = np.full(N, np.nan)
+    elbow = np.full(N, np.nan)
     sg = robot.chain.sign
+    geometric = robot.spherical_wrist
     for a in range(0, N, kin.CHUNK):             # blocks keep the temporaries in cache
         qb = q2[a:a + kin.CHUNK]
         frame, (zs, ps) = kin._walk(robot.chain, qb, joints=True)
         tcp[a:a + len(qb)] = frame[3].T
-        wc, p1, p2, p3 = ps[4], ps[0], ps[1], ps[2]   # ps[4]: a point of the J5 axis, the wrist centre
+        z4, z6 = zs[3], zs[5]
+        wrist[a:a + len(qb)] = np.sqrt((z4[1] * z6[2] - z4[2] * z6[1]) ** 2 + (z4[2] * z6[0] - z4[0] * z6[2]) ** 2
+                                       + (z4[0] * z6[1] - z4[1] * z6[0]) ** 2)
+        if not geometric:
+            continue
+        z4, z5 = zs[3], zs[4]
+        # wrist centre: the point of the J5 axis closest to (on) the J4 axis
+        w = ps[4] - ps[3]
+        c = z4[0] * z5[0] + z4[1] * z5[1] + z4[2] * z5[2]
+        t = (c * (z4[0] * w[0] + z4[1] * w[1] + z4[2] * w[2]) - (z5[0] * w[0] + z5[1] * w[1] + z5[2] * w[2])) \
+            / np.maximum(1.0 - c * c, 1e-300)
+        wc = ps[4] + t * z5
+        p1, p2, p3 = ps[0], ps[1], ps[2]
         z1 = zs[0] * sg[0]
         d = wc - p1
         h = d - (d[0] * z1[0] + d[1] * z1[1] + d[2] * z1[2]) * z1
         shoulder[a:a + len(qb)] = np.sqrt(h[0] ** 2 + h[1] ** 2 + h[2] ** 2)
+        # elbow: in the plane perpendicular to the parallel J2 and J3 axes
+        z2 = zs[1]
         u, v = p2 - p3, wc - p3
+        u = u - (u[0] * z2[0] + u[1] * z2[1] + u[2] * z2[2]) * z2
+        v = v - (v[0] * z2[0] + v[1] * z2[1] + v[2] * z2[2]) * z2
         cx = u[1] * v[2] - u[2] * v[1]
         cy = u[2] * v[0] - u[0] * v[2]
         cz = u[0] * v[1] - u[1] * v[0]
         elbow[a:a + len(qb)] = np.arctan2(np.sqrt(cx * cx + cy * cy + cz * cz),
                                           u[0] * v[0] + u[1] * v[1] + u[2] * v[2])
-    return tcp.reshape(batch + (3,)), shoulder.reshape(batch), elbow.reshape(batch)
+    return tcp.reshape(batch + (3,)), wrist.reshape(batch), shoulder.reshape(batch), elbow.reshape(batch)
+
+
+def wrist_measure(robot, q) -> np.ndarray:
+    """``|z4 × z6|``, the sine of the angle between the J4 and J6 axes, ``(..., 6) -> (...)``.
+
+    >>> import stiffpose as sp
+    >>> round(float(wrist_measure(sp.load_robot("fanuc_m10ia"), [0, 0, 0, 0, 0.5, 0])), 6)
+    0.479426
+    """
+    return _measures(robot, q)[1]
 
 
 def joint_margins(robot, q):
@@ -118,8 +201,36 @@ def joint_margins(robot, q):
     The fast path for large searches; see :func:`singularity_margins`.
     """
     q = check_array(q, "q", (6,), finite=False)
-    _, shoulder, elbow = arm_measures(robot, q)
-    return np.abs(np.sin(q[..., 4])), shoulder, elbow
+    _, wrist, shoulder, elbow = _measures(robot, q)
+    return wrist, shoulder, elbow
+
+
+def inverse_condition(robot, q, length_scale: float = 1.0) -> np.ndarray:
+    """σ_min / σ_max of the Jacobian with its translational rows divided by ``length_scale`` [m]."""
+    Js = robot.jacobian(q).copy()
+    Js[..., :3, :] /= length_scale
+    sv = np.linalg.svd(Js, compute_uv=False)
+    return sv[..., -1] / sv[..., 0]
+
+
+def within_margins(robot, q, limits: "SingularityLimits" = None) -> np.ndarray:
+    """Bool ``(...)``: posture ``q (..., 6)`` keeps every singularity margin of ``limits``.
+
+    The one test the planners use: the per-type margins for a robot with a spherical
+    wrist, the wrist margin and the Jacobian's inverse condition number otherwise.
+
+    >>> import stiffpose as sp
+    >>> within_margins(sp.load_robot("fanuc_m10ia"), [[0, 0, 0, 0, 0.5, 0], [0, 0, 0, 0, 0.0, 0]]).tolist()
+    [True, False]
+    """
+    limits = SingularityLimits() if limits is None else limits
+    w, s, e = joint_margins(robot, q)
+    if robot.spherical_wrist:
+        return margins_ok(w, s, e, limits)
+    ok = w >= np.sin(np.deg2rad(limits.wrist_deg))
+    if np.any(ok):
+        ok[ok] = inverse_condition(robot, np.asarray(q, float)[ok]) >= limits.inv_condition
+    return ok
 
 
 def margins_ok(wrist, shoulder, elbow, limits: "SingularityLimits" = None) -> np.ndarray:
@@ -154,7 +265,4 @@ def singularity_margins(robot, q, length_scale: float = 1.0) -> SingularityMargi
     wrist, shoulder, elbow = joint_margins(robot, q)
     J = robot.jacobian(q)
     manip = np.sqrt(np.maximum(np.linalg.det(J @ np.swapaxes(J, -1, -2)), 0.0))
-    Js = J.copy()
-    Js[..., :3, :] /= length_scale
-    sv = np.linalg.svd(Js, compute_uv=False)
-    return SingularityMargins(wrist, shoulder, elbow, manip, sv[..., -1] / sv[..., 0])
+    return SingularityMargins(wrist, shoulder, elbow, manip, inverse_condition(robot, q, length_scale))

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError
-from .singularity import SingularityLimits, arm_measures, margins_ok
+from .singularity import SingularityLimits, arm_measures, margins_ok, within_margins, wrist_measure
 
 
 def thesis_grid() -> np.ndarray:
@@ -81,8 +81,8 @@ def workspace_cloud(robot, samples: int = 100_000, method: str = "random", rng=N
     """
     q = joint_samples(robot, samples, method, rng)
     tcp, shoulder, elbow = arm_measures(robot, q)
-    wrist = np.abs(np.sin(q[:, 4]))
-    sing = ~margins_ok(wrist, shoulder, elbow, limits)
+    wrist = wrist_measure(robot, q)
+    sing = ~margins_ok(wrist, shoulder, elbow, limits) if robot.spherical_wrist else ~within_margins(robot, q, limits)
     return WorkspaceCloud(q, tcp, wrist, shoulder, elbow, sing)
 
 

@@ -35,7 +35,7 @@ from ..dexterity import OBJECTIVES, on_axis_tool, predicted_objective
 from ..errors import InputError
 from ..frames import abg_to_matrix, matrix_to_abg, rot_z, transform
 from ..kinematics import BRANCH_NAMES
-from ..singularity import joint_margins, margins_ok
+from ..singularity import joint_margins, within_margins
 from ..workspace import sphere_directions
 
 #: γ search step for clearance [deg]
@@ -198,8 +198,7 @@ class _Search:
         self.branch = np.asarray(br).reshape(D, G, S)
         feas = self.valid.copy()
         if feas.any():
-            w_, s_, e_ = joint_margins(self.robot, self.q[feas])
-            feas[feas] = margins_ok(w_, s_, e_, scene.singularity)
+            feas[feas] = within_margins(self.robot, self.q[feas], scene.singularity)
         self.feas = feas
         self.obj = np.full((D, G, S), np.inf)
         if feas.any():
@@ -231,8 +230,7 @@ class _Search:
         q, valid, _ = self.robot.ik_candidates(T)
         q, ok = q[:, s], valid[:, s]
         if ok.any():
-            w_, s_, e_ = joint_margins(self.robot, q[ok])
-            ok[ok] = margins_ok(w_, s_, e_, self.scene.singularity)
+            ok[ok] = within_margins(self.robot, q[ok], self.scene.singularity)
         return q, ok
 
     def free(self, d: int, s: int, gammas: np.ndarray):
@@ -345,9 +343,9 @@ def _verify(scene, hole, q, d_target, cos_tilt):
         return None
     if not r.within_limits(q):
         return None
-    w_, s_, e_ = joint_margins(r, q)
-    if not margins_ok(w_, s_, e_, scene.singularity):
+    if not within_margins(r, q, scene.singularity):
         return None
+    w_, s_, e_ = joint_margins(r, q)
     rep = scene.collision().report(q)
     if not rep.ok:
         return None
@@ -374,8 +372,7 @@ def _reason(scene, hole, dirs) -> str:
     q, v, _ = r.ik_candidates(T)
     if not v.any():
         return "outside the joint limits"
-    w_, s_, e_ = joint_margins(r, q[v])
-    if not margins_ok(w_, s_, e_, scene.singularity).any():
+    if not within_margins(r, q[v], scene.singularity).any():
         return "only singular (every in-limit posture violates a singularity margin)"
     return "only colliding (every feasible posture violates the clearance or self-collides)"
 
