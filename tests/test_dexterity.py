@@ -121,3 +121,32 @@ def test_on_axis_tool_detection(robot):
     assert not on_axis_tool(robot.with_tool(transform(rpy_to_matrix([0.3, 0, 0]), [0, 0, 0.3])))
     u = sp.load_robot(ROOT / "scenarios/robots/fanuc_m10ia/m10ia.urdf")
     assert on_axis_tool(u) and on_axis_tool(u.with_tool(transform(p=[0, 0, 0.2])))
+
+
+# ---------------------------------------------------------------- fractions by solid angle, scenes
+def test_fraction_is_by_solid_angle():
+    from stiffpose.dexterity import ZoneResult, cell_solid_angles
+    a = np.deg2rad(np.arange(-180.0, 180.0, 5.0))
+    b = np.deg2rad(np.linspace(-90.0, 90.0, 37))
+    assert cell_solid_angles(a, b).sum() == pytest.approx(4 * np.pi, rel=1e-12)
+    lower = np.broadcast_to(b <= 1e-12, (len(a), len(b)))          # the lower hemisphere, equator included
+    z = ZoneResult(np.zeros(3), a, b, lower, None, None, None, None, "norm", None)
+    half_band = (np.sin(np.deg2rad(2.5)) - 0.0) / 2                 # the equator row's half above 0
+    assert z.fraction == pytest.approx(0.5 + half_band, rel=1e-12)
+    assert z.cell_fraction == pytest.approx(19 / 37)
+
+
+def test_zone_in_a_scene_counts_collisions(robot):
+    import oracle
+    from stiffpose.scenario import load_scenario
+    cell = load_scenario(ROOT / "scenarios/cells/m10ia_open_cell.toml")
+    z = sp.dexterous_zone(cell, [0.8, 0.0, 0.1], step_deg=10)
+    alone = sp.dexterous_zone(cell.robot, [0.8, 0.0, 0.1], step_deg=10)
+    assert z.scene == "m10ia_open_cell" and z.fraction < alone.fraction - 0.3
+    assert not z.reachable[:, z.beta > np.deg2rad(15)].any()       # the floor blocks the spindle pointing up
+    rng = np.random.default_rng(0)
+    idx = np.argwhere(z.reachable)
+    for a, b in idx[rng.choice(len(idx), 12, replace=False)]:
+        d = oracle.body_obstacle_distances(z.q[a, b], ROOT / "scenarios/cells/m10ia_open_cell.toml")
+        assert min(d.values()) >= cell.clearance - 1e-9
+        assert min(oracle.self_distances(z.q[a, b], ROOT / "scenarios/cells/m10ia_open_cell.toml").values()) > 0

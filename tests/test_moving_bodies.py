@@ -68,3 +68,16 @@ def test_report_names_the_closest_pair_like_the_oracle():
             assert rep.closest == worst
         s = oracle.self_distances(q, DRILL)
         assert rep.self_distance == pytest.approx(min(s.values()), abs=1e-7)
+
+
+def test_zero_clearance_still_forbids_contact():
+    from stiffpose.scenario import Geometry, bare_scenario
+    from stiffpose.frames import transform
+    robot = sp.load_robot("fanuc_m10ia")
+    floor = Geometry("floor", transform(p=[0.3, 0.0, -0.025]), size=np.array([4.0, 4.0, 0.05]))
+    scene = bare_scenario(robot, clearance=0.0).with_obstacles([floor])
+    q = np.array([0.0, 1.4, -0.2, 0.0, 0.5, 0.0])          # arm reaching down into the floor
+    d = oracle.body_obstacle_distances(q, OPEN)             # the open cell has the same floor
+    assert min(v for (b, o), v in d.items() if o == "floor") == 0.0
+    cs = scene.collision()
+    assert not cs.feasible(q) and not cs.report(q).ok

@@ -225,7 +225,7 @@ def solve(problem: Path = typer.Argument(..., help="A problem file, problems/<na
             for z, d in zip(zones, res["zones"]):
                 b = d.get("best", {})
                 t.add_row(", ".join(f"{v:.2f}" for v in z.point), f"{z.fraction:.1%}",
-                          f"{z.thesis.mask.mean():.1%}" if z.thesis else "–",
+                          f"{d['thesis']['fraction']:.1%}" if z.thesis else "–",
                           f"{d['thesis']['exact_fraction_inside_thesis']:.0%}" if z.thesis and z.thesis.mask.any() else "–",
                           f"{b['deflection_m'] * 1e6:.2f}" if b else "–",
                           f"{b['alpha_deg']:.0f}, {b['beta_deg']:.0f}" if b else "–")
@@ -379,13 +379,22 @@ def zone(point: str = typer.Option(..., help="Point x,y,z in world [m]."), robot
          objective: str = typer.Option("norm", help="norm | lateral | worst_case"),
          tool_xyz: Optional[str] = TOOL_XYZ, tool_rpy: Optional[str] = TOOL_RPY,
          plot: Optional[Path] = typer.Option(None, help="Figure to write (PNG)."),
+         scenario: Optional[Path] = typer.Option(None, help="A cell file: its robot, tool, margins, and "
+                                                             "collisions (self, floor, obstacles) count too."),
          json: bool = JSON, out_dir: Optional[Path] = OUT):
-    """Exact α/β dexterous zone at a point (all branches, limits, singularity margins)."""
+    """Exact α/β dexterous zone at a point (all branches, limits, singularity margins[, collisions])."""
     from .dexterity import dexterous_zone
     r = _robot(robot, tool_xyz, tool_rpy, False)
     p = parse_vec(point, 3, "--point")
     w = parse_vec(wrench, 6, "--wrench") if wrench else None
-    z = dexterous_zone(r, p, step, w, objective=objective)
+    if scenario is not None:
+        from .scenario import load_scenario
+        sc = load_scenario(scenario)
+        r = sc.robot
+        with out.status(f"dexterous zone at {p.tolist()} with the collisions of {sc.name}…"):
+            z = dexterous_zone(sc, p, step, w, objective=objective)
+    else:
+        z = dexterous_zone(r, p, step, w, objective=objective)
     res = {"robot": r.name, **z.to_dict()}
     if plot:
         from .plots import plot_zone
@@ -393,9 +402,11 @@ def zone(point: str = typer.Option(..., help="Point x,y,z in world [m]."), robot
     _emit(res, json, out_dir)
     if not json:
         t = _kv_table(f"{r.name}: dexterous zone at {p.tolist()} m ({step:g}° grid)")
-        t.add_row("reachable directions", f"{z.fraction:.1%} of {z.reachable.size}")
+        t.add_row("reachable directions", f"{np.floor(z.fraction * 1000) / 10:.1f} % of the sphere "
+                                          f"({z.reachable.sum()} of {z.reachable.size} cells)")
+        t.add_row("collisions", f"checked in {z.scene}" if z.scene else "not checked (robot alone)")
         if z.thesis is not None:
-            t.add_row("dissertation estimate covers", f"{z.thesis.mask.mean():.1%}")
+            t.add_row("dissertation estimate covers", f"{res['thesis']['fraction']:.1%} of the sphere")
             t.add_row("β range of the estimate [deg]", " … ".join(f"{v:.1f}" for v in np.rad2deg(z.thesis.beta_range)))
         d = res.get("best")
         if d:

@@ -329,7 +329,8 @@ class CollisionScene:
         poses = self.body_poses(q)
         hull, exact = None, None
         for pairs, bounds, static in ((self.obstacle_pairs, lb[0], True), (self.self_pairs, lb[1], False)):
-            passes = (lambda d: d >= self.clearance) if static else (lambda d: d > 0.0)
+            # touching is a collision even with a zero clearance (FCL reports 0 for contact)
+            passes = (lambda d: d >= self.clearance and d > 0.0) if static else (lambda d: d > 0.0)
             for k, (i, j) in enumerate(pairs):
                 if passes(bounds[k]) or not self._in_part(i, j, static, part):
                     continue
@@ -379,4 +380,4 @@ class CollisionScene:
         best, pair = minimum(self.obstacle_pairs, True)
         sbest, spair = minimum(self.self_pairs, False)
         return ClearanceReport(float(best), pair, float(sbest), spair,
-                               bool(best >= self.clearance and sbest > 0.0))
+                               bool(best >= self.clearance and best > 0.0 and sbest > 0.0))

@@ -83,6 +83,23 @@ class ThesisZone:
     mask: np.ndarray
 
 
+def cell_solid_angles(alpha, beta) -> np.ndarray:
+    """Solid angle [sr] of each (α, β) grid cell, ``(na, nb)``; they sum to 4π.
+
+    A cell spans its α step and the β band halfway to its neighbours (clipped at
+    ±90°): ``Δα · (sin β_hi − sin β_lo)`` — the cos β weighting of the sphere.
+
+    >>> a = np.deg2rad(np.arange(-180.0, 180.0, 15.0)); b = np.deg2rad(np.linspace(-90, 90, 13))
+    >>> round(float(cell_solid_angles(a, b).sum() / (4 * np.pi)), 12)
+    1.0
+    """
+    alpha, beta = np.asarray(alpha, float), np.asarray(beta, float)
+    da = 2 * np.pi / len(alpha)
+    edges = np.concatenate([[-np.pi / 2], 0.5 * (beta[1:] + beta[:-1]), [np.pi / 2]])
+    band = np.sin(edges[1:]) - np.sin(edges[:-1])
+    return np.broadcast_to(da * band, (len(alpha), len(beta)))
+
+
 @dataclass(frozen=True, eq=False)
 class ZoneResult:
     """Exact dexterous zone at ``point`` (3,) [m].
@@ -90,7 +107,8 @@ class ZoneResult:
     alpha : (na,), beta : (nb,) [rad]; reachable : (na, nb) bool;
     q : (na, nb, n) a witness posture (NaN where unreachable; the least-deflection
     one when a wrench is given); branch, gamma : (na, nb) of the witness;
-    deflection : (na, nb) [m] or None; thesis : ThesisZone or None.
+    deflection : (na, nb) [m] or None; thesis : ThesisZone or None;
+    scene : name of the cell whose collisions counted ("" for the robot alone).
     """
 
     point: np.ndarray
@@ -103,16 +121,24 @@ class ZoneResult:
     deflection: np.ndarray | None
     objective: str
     thesis: ThesisZone | None
+    scene: str = ""
 
     @property
     def fraction(self) -> float:
-        """Reachable fraction of the (α, β) grid cells."""
+        """Reachable fraction of the sphere of tool directions (cells weighted by solid angle)."""
+        w = cell_solid_angles(self.alpha, self.beta)
+        return float((w * self.reachable).sum() / w.sum())
+
+    @property
+    def cell_fraction(self) -> float:
+        """Reachable fraction of the (α, β) grid cells (unweighted; over-counts the poles)."""
         return float(self.reachable.mean())
 
     def to_dict(self) -> dict:
         d = {"point": self.point, "alpha_deg": np.rad2deg(self.alpha), "beta_deg": np.rad2deg(self.beta),
-             "reachable_fraction": self.fraction, "reachable": self.reachable,
-             "objective": self.objective}
+             "reachable_fraction": self.fraction, "reachable_cell_fraction": self.cell_fraction,
+             "fraction_weighting": "solid angle", "scene": self.scene or None,
+             "reachable": self.reachable, "objective": self.objective}
         if self.deflection is not None:
             i = np.nanargmin(np.where(self.reachable, self.deflection, np.inf)) if self.reachable.any() else None
             d["deflection_m"] = self.deflection
@@ -122,9 +148,11 @@ class ZoneResult:
                              "gamma_deg": float(np.rad2deg(self.gamma[a, b])), "q": self.q[a, b],
                              "deflection_m": float(self.deflection[a, b])}
         if self.thesis is not None:
+            w = cell_solid_angles(self.alpha, self.beta)
             d["thesis"] = {"beta_range_deg": np.rad2deg(self.thesis.beta_range),
-                           "fraction": float(self.thesis.mask.mean()),
-                           "exact_fraction_inside_thesis": float(self.reachable[self.thesis.mask].mean())
+                           "fraction": float((w * self.thesis.mask).sum() / w.sum()),
+                           "exact_fraction_inside_thesis": float((w * self.reachable)[self.thesis.mask].sum()
+                                                                 / w[self.thesis.mask].sum())
                            if self.thesis.mask.any() else None}
         return d
 
@@ -199,20 +227,72 @@ def evaluate_directions(robot, point, alpha, beta, gamma, wrench=None, limits=No
             np.asarray(branch).reshape(shape + (S,)), obj.reshape(shape + (S,)))
 
 
+def _free_of_collisions(scene, q, feas, obj):
+    """Per (α, β) cell: the least-objective candidate (γ, branch) that is also collision-free.
+
+    Candidates of a cell are tried in objective order; sphere bounds (batched) clear most
+    without FCL, the exact meshes decide the rest.  With the TCP on the J6 axis, γ turns
+    only J6, so the arm (link_1 … link_5) is checked once per branch and only link_6 and
+    the tool per γ.  Returns the mask of the chosen candidates ``feas.shape``."""
+    cs = scene.collision()
+    split = on_axis_tool(scene.robot)
+    na, nb, ng, S = feas.shape
+    flat_o = np.where(feas, obj, np.inf).reshape(na * nb, ng * S)
+    flat_q = q.reshape(na * nb, ng * S, -1)
+    order = np.argsort(flat_o, axis=1, kind="stable")
+    out = np.zeros((na * nb, ng * S), dtype=bool)
+    open_ = np.isfinite(flat_o).any(axis=1)
+    arm: dict = {}
+    # round r tries the r-th best candidate of every cell not yet settled: one batched
+    # sphere-bound call per round, so cells settled early cost nothing more
+    for r in range(ng * S):
+        cells = np.flatnonzero(open_)
+        if not cells.size:
+            break
+        cand = order[cells, r]
+        live = np.isfinite(flat_o[cells, cand])
+        open_[cells[~live]] = False
+        cells, cand = cells[live], cand[live]
+        if not cells.size:
+            break
+        lo, ls = cs.lower_bounds(flat_q[cells, cand])
+        for i, (cl, c) in enumerate(zip(cells, cand)):
+            sl = int(c) % S
+            qc = flat_q[cl, c]
+            lb = (lo[i], ls[i])
+            if split:
+                key = (int(cl), sl)
+                if key not in arm:
+                    arm[key] = cs.feasible(qc, lb, part="arm")
+                ok = arm[key] and cs.feasible(qc, lb, part="wrist")
+            else:
+                ok = cs.feasible(qc, lb)
+            if ok:
+                out[cl, c] = True
+                open_[cl] = False
+    return out.reshape(feas.shape)
+
+
 def dexterous_zone(robot, point, step_deg: float = 5.0, wrench=None, limits=None,
                    n_gamma: int | None = None, objective: str = "norm") -> ZoneResult:
     """The exact dexterous zone at ``point (3,) [m]`` on an (α, β) grid.
 
     Parameters
     ----------
+    robot : Robot, or a Scenario — then self-collision, the floor and every obstacle
+        count too (exact meshes, the cell's clearance), with the cell's margins.
     step_deg : grid step [deg]; α ∈ [−180°, 180°), β ∈ [−90°, 90°].
     wrench : (6,) [N, N·m] in *tool* axes, optional — e.g. a drilling thrust
         F and torque M are ``[0, 0, -F, 0, 0, -M]``; the witness is then the
         least-deflection feasible posture of each cell.
-    limits : SingularityLimits
+    limits : SingularityLimits (default: the scenario's, or the defaults)
     n_gamma : number of γ samples; default 1 when γ cannot matter (TCP on the
-        J6 axis, J6 over 2π, no lateral load), else 36.
+        J6 axis, J6 over 2π, no lateral load, no collisions), 12 in a scenario
+        with an on-axis TCP (γ moves link_6 and the tool), else 36.
     objective : "norm" | "lateral" | "worst_case"
+
+    ``fraction`` is the reachable share of the sphere of directions (cells
+    weighted by their solid angle), ``cell_fraction`` that of the grid cells.
 
     Examples
     --------
@@ -221,6 +301,10 @@ def dexterous_zone(robot, point, step_deg: float = 5.0, wrench=None, limits=None
     >>> z.reachable.shape, z.fraction
     ((24, 13), 1.0)
     """
+    scene = robot if hasattr(robot, "collision") and hasattr(robot, "robot") else None
+    if scene is not None:
+        robot = scene.robot
+        limits = scene.singularity if limits is None else limits
     p = check_array(point, "point", (3,))
     if p.shape != (3,):
         raise InputError(f"point: expected 3 numbers, got shape {p.shape}")
@@ -233,8 +317,13 @@ def dexterous_zone(robot, point, step_deg: float = 5.0, wrench=None, limits=None
     alpha = np.deg2rad(np.arange(-180.0, 180.0 - 1e-9, step_deg))
     beta = np.deg2rad(np.linspace(-90.0, 90.0, int(round(180.0 / step_deg)) + 1))
     gam = _gammas(robot, wrench, n_gamma)
+    if scene is not None and n_gamma is None and len(gam) == 1:
+        gam = np.deg2rad(np.arange(-180.0, 180.0, 30.0))
     q, feas, br, obj = evaluate_directions(robot, p, alpha[:, None, None], beta[None, :, None],
                                            gam[None, None, :], wrench, limits, objective)
+    if scene is not None:
+        feas = _free_of_collisions(scene, q, feas, obj)
+        obj = np.where(feas, obj, np.inf)
     na, nb, ng, S = feas.shape
     flat = obj.reshape(na, nb, ng * S)
     best = np.argmin(flat, axis=-1)
@@ -246,4 +335,5 @@ def dexterous_zone(robot, point, step_deg: float = 5.0, wrench=None, limits=None
     defl = None
     if wrench is not None:
         defl = np.where(reach, np.take_along_axis(flat, best[..., None], -1)[..., 0], np.nan)
-    return ZoneResult(p, alpha, beta, reach, qw, bw, gw, defl, objective, thesis_zone(robot, p, alpha, beta))
+    return ZoneResult(p, alpha, beta, reach, qw, bw, gw, defl, objective, thesis_zone(robot, p, alpha, beta),
+                      scene.name if scene is not None else "")

@@ -80,8 +80,10 @@ def plot_zone(zone, path, title: str = "") -> Path:
     ax.set_xlabel("α [deg] (azimuth of the tool axis)")
     ax.set_ylabel("β [deg] (elevation of the tool axis)")
     p = zone.point
-    ax.set_title(title or f"dexterous zone at ({p[0]:.2f}, {p[1]:.2f}, {p[2]:.2f}) m — "
-                 f"{zone.fraction:.0%} of directions reachable (grey: unreachable)")
+    frac = np.floor(zone.fraction * 1000) / 10           # rounded down: 99.96 % is not "100 %"
+    where = f" in {zone.scene}" if zone.scene else " (robot alone)"
+    ax.set_title(title or f"dexterous zone at ({p[0]:.2f}, {p[1]:.2f}, {p[2]:.2f}) m{where} — "
+                 f"{frac:.1f} % of the sphere of directions reachable (grey: unreachable)", fontsize=9)
     ax.legend(loc="lower right", fontsize=8)
     fig.tight_layout()
     return _save(fig, path)
