@@ -14,7 +14,7 @@ def test_abg_round_trip(a, b, g):
 
 
 def test_abg_is_zyz():
-    # method.md §5: R = Rz(α) Ry(π/2 − β) Rz(γ); the tool points down for β = −90°
+    # docs/method.md §5: R = Rz(α) Ry(π/2 − β) Rz(γ); the tool points down for β = −90°
     R = frames.abg_to_matrix(0.0, -np.pi / 2, 0.0)
     np.testing.assert_allclose(R, np.diag([-1.0, 1.0, -1.0]), atol=1e-12)
 

@@ -142,7 +142,7 @@ def fk(q: str = QARG,
 @guarded
 def ik(xyz: str = typer.Argument(..., help="TCP position x,y,z in world [m]."),
        rpy: Optional[str] = typer.Option(None, help="TCP orientation roll,pitch,yaw (URDF)."),
-       abg: Optional[str] = typer.Option(None, help="Tool direction α,β and roll γ (method.md §5)."),
+       abg: Optional[str] = typer.Option(None, help="Tool direction α,β and roll γ (docs/method.md §5)."),
        robot: str = ROBOT, deg: bool = DEG,
        tool_xyz: Optional[str] = TOOL_XYZ, tool_rpy: Optional[str] = TOOL_RPY,
        json: bool = JSON, out_dir: Optional[Path] = OUT):

@@ -2,7 +2,7 @@
 
 Exact on an (α, β) grid: for every direction, every IK branch (each joint at an
 in-limit winding) and the rotation γ about the tool axis are searched under
-joint limits and singularity margins (method.md §5).  With the TCP on the J6
+joint limits and singularity margins (docs/method.md §5).  With the TCP on the J6
 axis and J6 free over ≥ 2π, γ changes neither reachability nor the margins
 (nor the deflection under an axial load), so one γ is exact; otherwise γ is
 sampled.  The dissertation's closed-form estimate (its eqs. 6-2 to 6-11) is
@@ -39,7 +39,7 @@ def tool_wrench(R, wrench_tool) -> np.ndarray:
 
 
 def deflection_objective(dt, d, wrench_world, C=None, objective: str = "norm") -> np.ndarray:
-    """Scalar deflection measure [m] (method.md §8).
+    """Scalar deflection measure [m] (docs/method.md §8).
 
     ``norm`` ‖δp‖; ``lateral`` the part of δp perpendicular to the tool axis
     ``d``; ``worst_case`` ‖F‖ · σ_max of the translational compliance ``C``.

@@ -5,7 +5,7 @@ Conventions are fixed once in ``docs/conventions.md``:
 
 * ``rpy`` is the URDF convention: ``R = Rz(yaw) · Ry(pitch) · Rx(roll)``.
 * ``(α, β, γ)``: tool z-axis ``d = (cos β cos α, cos β sin α, sin β)``;
-  ``R(α, β, γ) = Rz(α) · Ry(π/2 − β) · Rz(γ)`` (method.md §5, a ZYZ set).
+  ``R(α, β, γ) = Rz(α) · Ry(π/2 − β) · Rz(γ)`` (docs/method.md §5, a ZYZ set).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Singularity measures and margins (method.md §4), batched over leading axes.
+"""Singularity measures and margins (docs/method.md §4), batched over leading axes.
 
 Measured from the geometry of the joint axes, so they hold for any 6R chain
 and any joint-coordinate convention (not only for the M-10iA's q5 zero):
@@ -35,7 +35,7 @@ from .errors import InputError
 
 @dataclass(frozen=True)
 class SingularityLimits:
-    """Minimum margins (defaults of method.md §4).
+    """Minimum margins (defaults of docs/method.md §4).
 
     wrist_deg : J4 and J6 axes at least this far from aligned (q5 from 0 and ±180°) [deg]
     shoulder_m : wrist centre at least this far from the J1 axis [m]

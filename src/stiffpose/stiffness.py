@@ -1,4 +1,4 @@
-"""The VJM stiffness model (method.md §6), batched over leading axes.
+"""The VJM stiffness model (docs/method.md §6), batched over leading axes.
 
 Joint stiffness ``K = diag(k)`` [N·m/rad]; a wrench ``w = [F; M]`` applied to
 the tool at the TCP, world axes; deflection twist ``dt = [dp; dr]``.

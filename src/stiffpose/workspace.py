@@ -1,4 +1,4 @@
-"""Workspace clouds, the dissertation's test grid and the capability map (method.md §5)."""
+"""Workspace clouds, the dissertation's test grid and the capability map (docs/method.md §5)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Joint-stiffness identification with the Virtual Joint Method (method.md §7)."""
+"""Joint-stiffness identification with the Virtual Joint Method (docs/method.md §7)."""
 
 from .design import DesignResult, design_experiment
 from .estimators import IdentificationResult, identify

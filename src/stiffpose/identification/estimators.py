@@ -1,4 +1,4 @@
-"""Estimators of the joint compliances x = 1/k from ``B x ≈ c`` (method.md §7).
+"""Estimators of the joint compliances x = 1/k from ``B x ≈ c`` (docs/method.md §7).
 
 * ``"mp"``      Moore–Penrose on the raw, unweighted B and c (the dissertation, eq. 7-17);
 * ``"wls"``     rows weighted by 1/σ, columns scaled by the prior compliance;

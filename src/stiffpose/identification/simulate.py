@@ -14,7 +14,7 @@ from ..stiffness import deflection
 from ..workspace import thesis_grid
 from .io import Measurements
 
-#: the dissertation's noise (method.md §7): translation σ 0.1 mm (accelerometer),
+#: the dissertation's noise (docs/method.md §7): translation σ 0.1 mm (accelerometer),
 #: rotation σ 0.05° (MPU-6050 gyro), load cell ±0.1 N, encoders ±0.05°
 THESIS_NOISE = MappingProxyType({"translation": 1e-4, "rotation": np.deg2rad(0.05), "force": 0.1,
                                  "moment": 0.0, "joint": np.deg2rad(0.05)})

@@ -1,4 +1,4 @@
-"""Worktable placement: where to put the table so a hole pattern is drilled stiffest (method.md §9).
+"""Worktable placement: where to put the table so a hole pattern is drilled stiffest (docs/method.md §9).
 
 The table is a box standing on the floor (its top at z = size[2]) whose pose
 (x, y, yaw) is chosen; holes are given in the table-top frame (origin at the

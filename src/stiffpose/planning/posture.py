@@ -1,5 +1,5 @@
 """Drilling posture planner: minimum predicted deflection under joint-limit,
-singularity and collision constraints (method.md §8).
+singularity and collision constraints (docs/method.md §8).
 
 For a hole point p with axis n, thrust F and torque M (the load on the tool is
 ``w = [−F d, −M d]`` along the tool's actual axis d):
