@@ -116,7 +116,6 @@ def dense_search(robot, point, F, M=0.0, axis=None, tilt_deg=180.0, step_deg=1.0
     # local refinement over the direction from distinct seeds (different arm configurations)
     picked, arms = [], []
     for d0, q0 in seeds:
-        key = tuple(np.round(np.sign(np.sin(q0[[1, 2, 4]])), 0))
         if any(np.abs(q0[:3] - a).max() < 0.3 for a in arms):
             continue
         arms.append(q0[:3])

@@ -51,19 +51,21 @@ def summarise(out, robot):
     lines = []
     for case, rec in out.items():
         lines.append(f"\ncase {case}: median |log(k/k_true)| per joint | coverage of 95 % CI | "
-                     f"non-positive or inf | flagged unidentifiable")
+                     f"runs with a non-positive or inf k | runs with no estimate (NaN) | flagged unidentifiable")
         for m, res in rec.items():
             k = np.array([r.stiffness for r in res])
             ci = np.array([r.ci for r in res])
             with np.errstate(invalid="ignore", divide="ignore"):
                 le = np.abs(np.log(np.where(k > 0, k, np.nan) / K_TRUE))
-            bad = ~(np.isfinite(k) & (k > 0))
-            le[bad] = np.inf
+            nan = np.isnan(k)
+            bad = ~(np.isfinite(k) & (k > 0)) & ~nan
+            le[bad | nan] = np.inf
             cov = ((ci[..., 0] <= K_TRUE) & (K_TRUE <= ci[..., 1])).mean(0)
             unid = np.array([~r.identifiable for r in res]).mean(0)
             lines.append(f"  {m:8s} err " + " ".join(f"{v:8.3g}" for v in np.median(le, 0))
                          + " | cov " + " ".join(f"{v:4.2f}" for v in cov)
-                         + f" | bad {bad.any(1).mean():4.2f} | unid " + " ".join(f"{v:3.1f}" for v in unid))
+                         + f" | bad {bad.any(1).mean():4.2f} | nan {nan.any(1).mean():4.2f} | unid "
+                         + " ".join(f"{v:3.1f}" for v in unid))
         prior_err = np.abs(np.log(robot.stiffness / K_TRUE))
         lines.append("  prior    err " + " ".join(f"{v:8.3g}" for v in prior_err))
     return "\n".join(lines)
@@ -86,7 +88,7 @@ def plot(out, path):
         ax.set_title({"thesis": "(a) dissertation rig: 60 N axial, 0.1 mm noise",
                       "designed": "(b) varied wrenches, tracker noise"}[case])
         ax.grid(alpha=0.3)
-    axes[0].set_ylabel("median |log(k / k_true)|  (50 = non-positive / inf)")
+    axes[0].set_ylabel("median |log(k / k_true)|  (50 = non-positive, ∞ or no estimate)")
     axes[1].legend()
     fig.tight_layout()
     fig.savefig(path, dpi=110)

@@ -31,7 +31,7 @@ import numpy as np
 import stiffpose as sp
 from stiffpose.frames import abg_to_matrix, rot_z, transform
 from stiffpose.robot import data_root
-from stiffpose.scenario import Geometry, bare_scenario
+from stiffpose.scenario import thesis_scene as study_scene
 
 from dense_search import dense_search
 
@@ -100,12 +100,6 @@ def speed_and_quality(a):
     print(f"quality vs brute force (0.5° γ × all branches and windings), {len(gaps)} feasible holes: "
           f"max gap {100 * max(gaps):+.3f} %, median {100 * np.median(gaps):+.3f} % "
           f"({time.perf_counter() - t:.0f} s)")
-
-
-def study_scene(robot):
-    """The dissertation's rig: bare flange; the floor (z = 0) is the only obstacle."""
-    floor = Geometry("floor", transform(p=[0.3, 0.0, -0.025]), size=np.array([4.0, 4.0, 0.05]))
-    return bare_scenario(robot).with_obstacles([floor])
 
 
 def free_quality(a):

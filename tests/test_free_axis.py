@@ -5,18 +5,11 @@ import numpy as np
 import pytest
 
 import stiffpose as sp
-from stiffpose.scenario import Geometry, bare_scenario
-from stiffpose.frames import transform
+from stiffpose.scenario import bare_scenario, thesis_scene as study_scene
 from dense_search import dense_search
 from conftest import ROOT
 
 F = 60.0
-
-
-def study_scene(robot):
-    """The dissertation's rig: bare flange, the floor (z = 0) as the only obstacle."""
-    floor = Geometry("floor", transform(p=[0.3, 0.0, -0.025]), size=np.array([4.0, 4.0, 0.05]))
-    return bare_scenario(robot).with_obstacles([floor])
 
 
 @pytest.fixture(scope="module")

@@ -220,6 +220,19 @@ def load_scenario(path) -> Scenario:
     return Scenario(robot, tuple(tool), tuple(obs), clearance, sl, where, str(doc.get("name", p.stem)))
 
 
+def thesis_scene(robot: Robot) -> Scenario:
+    """The dissertation's rig as a cell: the bare flange, no tool geometry, and the floor
+    (z = 0) as the only obstacle — contact with it is a collision.
+
+    >>> s = thesis_scene(load_robot("fanuc_m10ia"))
+    >>> [g.name for g in s.obstacles], s.clearance
+    (['floor'], 0.0)
+    """
+    from .frames import transform
+    floor = Geometry("floor", transform(p=[0.3, 0.0, -0.025]), size=np.array([4.0, 4.0, 0.05]))
+    return replace(bare_scenario(robot), obstacles=(floor,), name=f"{robot.name} on the floor")
+
+
 def bare_scenario(robot: Robot, clearance: float = 0.0) -> Scenario:
     """A cell with no tool geometry and no obstacles (for studies without collisions)."""
     return Scenario(robot, (), (), clearance, SingularityLimits(), "", robot.name)

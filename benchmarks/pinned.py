@@ -1,0 +1,201 @@
+"""Every number the README and docs state about results, recomputed in one place.
+
+    python benchmarks/pinned.py            # compare with tests/pinned.json (what the tests do)
+    python benchmarks/pinned.py --write    # regenerate tests/pinned.json after an intended change
+
+Each figure has a tolerance and the text it is printed as in a document; ``tests/test_pinned.py``
+recomputes every group, compares it with ``tests/pinned.json`` and checks that the document still
+prints it.  Speed figures are not pinned (they are measured by the other benchmarks).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+import stiffpose as sp
+from stiffpose.robot import data_root
+
+ROOT = Path(__file__).resolve().parents[1]
+PINNED = ROOT / "tests" / "pinned.json"
+K_TRUE = np.array([13.212, 6.490, 6.436, 0.018, 0.039, 0.0300]) * 1e6
+
+
+def _um(v):
+    return f"{v * 1e6:.2f} µm"
+
+
+def _pct0(v):
+    return f"{100 * v:.0f} %"
+
+
+# --------------------------------------------------------------------------- groups
+def drill_posture():
+    """The README's main job: every hole's predicted deflection and branch."""
+    from stiffpose import problem as pb
+    doc = pb.load_problem(data_root() / "problems/drill_posture.toml")
+    scene, holes, opts = pb.load_posture_problem(doc)
+    out = {}
+    for r in sp.plan_postures(scene, holes, **opts):
+        out[f"{r.hole.name} deflection"] = (r.objective, 1e-6, "docs/posture.md", f"{r.objective * 1e6:.2f}")
+        out[f"{r.hole.name} branch"] = (r.branch_name, None, "docs/posture.md", r.branch_name)
+    return out
+
+
+def tilt_cone():
+    cell = sp.load_scenario(data_root() / "scenarios/cells/m10ia_drilling_cell.toml")
+    h = sp.Hole([0.95, -0.2, 0.55], [0, 0, -1], thrust=250.0, torque=3.0)
+    base = sp.plan_posture(cell, h, baselines=False).objective
+    out = {}
+    for t in (5.0, 15.0):
+        g = 1 - sp.plan_posture(cell, h, tilt_deg=t, baselines=False).objective / base
+        out[f"tilt {t:.0f} deg gain"] = (g, 1e-3, "docs/posture.md", f"{t:.0f}° cone saves {100 * g:.1f} %")
+    return out
+
+
+def placement():
+    from concurrent.futures import ThreadPoolExecutor
+    p = sp.load_problem(data_root() / "problems/worktable_placement.toml")
+    with ThreadPoolExecutor(2) as ex:
+        r = sp.place_worktable(p, executor=ex)
+    x, y, yaw = r.pose
+    nv = r.naive["objective_m"]
+    return {
+        "x": (x, 1e-6, "docs/placement.md", f"x = {x:.3f} m"),
+        "y": (y, 1e-6, "docs/placement.md", f"y = {y:.3f} m"),
+        "yaw deg": (float(np.rad2deg(yaw)), 1e-6, "docs/placement.md", f"yaw = {np.rad2deg(yaw):.1f}°".replace("-", "−")),
+        "objective": (r.objective, 1e-6, "docs/placement.md", _um(r.objective)),
+        "naive": (nv, 1e-6, "docs/placement.md", _um(nv)),
+        "gain vs naive": (1 - r.objective / nv, 1e-4, "docs/placement.md", f"{100 * (1 - r.objective / nv):.1f} %"),
+    }
+
+
+def zones():
+    from stiffpose.scenario import thesis_scene as study_scene
+    robot = sp.load_robot("fanuc_m10ia")
+    out = {}
+    pts = [[0.4, 0.0, 0.1], [0.4, 0.0, 0.5], [0.8, 0.0, 0.1]]
+    for p in pts:
+        z = sp.dexterous_zone(robot, p, step_deg=5.0, wrench=[0, 0, -60.0, 0, 0, 0])
+        out[f"zone {p} robot"] = (z.fraction, 1e-9, "docs/analyses.md", f"{np.floor(z.fraction * 1000) / 10:.1f} %")
+    z = sp.dexterous_zone(robot.with_tool(sp.frames.transform(p=[0, 0, 0.3])), [1.2, 0.0, 0.5], step_deg=5.0)
+    out["zone tool 0.3 m r 1.2"] = (z.fraction, 1e-9, "docs/analyses.md", f"{np.floor(z.fraction * 1000) / 10:.1f} %")
+    scene = study_scene(robot)
+    for p in ([0.4, 0.0, 0.1], [0.8, 0.0, 0.1], [1.2, 0.0, 0.1]):
+        z = sp.dexterous_zone(scene, p, step_deg=5.0)
+        out[f"zone {p} floor"] = (z.fraction, 1e-9, "docs/analyses.md", f"{np.floor(z.fraction * 1000) / 10:.1f} %")
+    cell = sp.load_scenario(data_root() / "scenarios/cells/m10ia_open_cell.toml")
+    z = sp.dexterous_zone(cell, [0.8, 0.0, 0.1], step_deg=5.0)
+    out["zone open cell 0.8 0.1"] = (z.fraction, 1e-9, "docs/analyses.md", f"{np.floor(z.fraction * 1000) / 10:.1f} %")
+    return out
+
+
+def free_axis_study():
+    from stiffpose.scenario import thesis_scene as study_scene
+    robot = sp.load_robot("fanuc_m10ia")
+    scene = study_scene(robot)
+    F = 60.0
+    grid = sp.thesis_grid()
+    qn = sp.thesis_postures(robot)
+    nd, opt, lat_nd, lat_opt, sm_nd, sm_opt = [], [], [], [], [], []
+    from posture import sigma_max, worst_lateral
+    for p, q0 in zip(grid, qn):
+        d = robot.fk(q0)[:3, 2]
+        nd.append(float(np.linalg.norm(sp.deflection(robot, q0, np.r_[-F * d, 0, 0, 0])[:3])))
+        r = sp.plan_posture(scene, sp.Hole(p, None, thrust=F), baselines=False)
+        opt.append(r.objective)
+        lat_nd.append(worst_lateral(robot, q0, F, 0.1))
+        lat_opt.append(worst_lateral(robot, r.q, F, 0.1))
+        sm_nd.append(sigma_max(robot, q0, F))
+        sm_opt.append(sigma_max(robot, r.q, F))
+    nd, opt = np.array(nd), np.array(opt)
+    g = 1 - opt / nd
+    gl = 1 - np.array(lat_opt) / np.array(lat_nd)
+    worse = int((np.array(sm_opt) > np.array(sm_nd)).sum())
+    return {
+        "median gain": (float(np.median(g)), 1e-3, "docs/posture.md", f"median {_pct0(np.median(g))}"),
+        "median gain lateral 10%": (float(np.median(gl)), 1e-3, "docs/posture.md", f"median {_pct0(np.median(gl))}"),
+        "sigma_max worse points": (worse, 0, "docs/posture.md", f"{worse} of 125"),
+        "optimum at (0.6, 1.039, 0.5)": (float(opt[122]), 1e-4, "docs/posture.md", f"{opt[122] * 1e6:.3f} µm"),
+    }
+
+
+def identification_study():
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from identification import study
+    robot = sp.load_robot("fanuc_m10ia")
+    out = study(robot, 100)
+    res = {}
+    for case, rec in out.items():
+        for m, rs in rec.items():
+            k = np.array([r.stiffness for r in rs])
+            with np.errstate(invalid="ignore", divide="ignore"):
+                le = np.abs(np.log(np.where(k > 0, k, np.nan) / K_TRUE))
+            le[~np.isfinite(le)] = np.inf
+            med = np.median(le, 0)
+            ci = np.array([r.ci for r in rs])
+            cov = ((ci[..., 0] <= K_TRUE) & (K_TRUE <= ci[..., 1])).mean(0)
+            if case == "designed":
+                for j in range(6):
+                    v = float(med[j])
+                    res[f"{case} {m} J{j + 1} median"] = (v, 0.02, "docs/identification.md", None)
+                res[f"{case} {m} coverage"] = (f"{cov.min():.2f}–{cov.max():.2f}", None, "docs/identification.md",
+                                               f"{cov.min():.2f}–{cov.max():.2f}")
+            else:
+                bad = (np.isnan(k) | ~(k > 0) | ~np.isfinite(k)).any(1).mean()
+                res[f"{case} {m} runs without a full estimate"] = (float(bad), 0, "docs/identification.md",
+                                                                   f"{100 * bad:.0f} %")
+    return res
+
+
+def consistency():
+    robot = sp.load_robot("fanuc_m10ia")
+    grid = sp.thesis_grid()
+    q = sp.thesis_postures(robot)
+    d = robot.fk(q)[:, :3, 2]
+    dp = np.linalg.norm(sp.deflection(robot, q, np.hstack([-60.0 * d, np.zeros((len(q), 3))]))[:, :3], axis=1)
+    r = np.round(np.hypot(grid[:, 0], grid[:, 1]), 2)
+    out = {}
+    for rr in (0.4, 1.2):
+        v = float(np.median(dp[r == rr]))
+        out[f"consistency r {rr}"] = (v, 1e-6, "docs/identification.md", f"{v * 1e6:.1f} µm")
+    return out
+
+
+GROUPS = {"drill_posture": drill_posture, "tilt_cone": tilt_cone, "placement": placement, "zones": zones,
+          "free_axis_study": free_axis_study, "identification_study": identification_study,
+          "consistency": consistency}
+
+
+def compute(group: str) -> dict:
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    return GROUPS[group]()
+
+
+def to_json(values: dict) -> dict:
+    return {k: {"value": v, "tol": t, "doc": d, "text": x} for k, (v, t, d, x) in values.items()}
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--write", action="store_true")
+    ap.add_argument("groups", nargs="*", default=list(GROUPS))
+    a = ap.parse_args()
+    data = json.loads(PINNED.read_text()) if PINNED.exists() else {}
+    for g in a.groups:
+        vals = to_json(compute(g))
+        for k, e in vals.items():
+            old = data.get(g, {}).get(k)
+            print(f"{g:22s} {k:40s} {e['value']!s:>24}  (pinned: {None if old is None else old['value']})")
+        data[g] = vals
+    if a.write:
+        PINNED.write_text(json.dumps(data, indent=1, ensure_ascii=False) + "\n")
+        print(f"wrote {PINNED}")
+
+
+if __name__ == "__main__":
+    main()
