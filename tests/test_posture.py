@@ -61,8 +61,11 @@ def test_planned_postures_verify_exactly(cell, point, axis):
 
 
 def _brute_force(cell, hole, step_deg):
-    """Independent search: full IK (all windings) on a dense γ grid, every solution checked."""
-    rob, cs = cell.robot, cell.collision()
+    """Independent search (nothing from planning/): every IK solution with every winding on a
+    dense γ grid; deflection from the URDF finite-difference Jacobian and the robot file's
+    stiffness; collisions by python-fcl on the URDF meshes placed by the test's own FK."""
+    import oracle
+    rob = cell.robot
     R0 = abg_to_matrix(0.0, -np.pi / 2, 0.0) if abs(hole.axis[2]) > 1 - 1e-12 else \
         abg_to_matrix(np.arctan2(hole.axis[1], hole.axis[0]), np.arcsin(hole.axis[2]), 0.0)
     g = np.deg2rad(np.arange(-180, 180, step_deg))
@@ -70,15 +73,26 @@ def _brute_force(cell, hole, step_deg):
     sols = rob.ik(T)
     q = sols.q[sols.valid]
     q = q[sp.singularity_margins(rob, q).ok(cell.singularity)]
+    # distinct arm configurations only: windings and γ do not change the deflection
+    key = np.round(np.angle(np.exp(1j * q[:, :5])), 6)
+    _, first = np.unique(key, axis=0, return_index=True)
     w = hole.wrench(hole.axis)
-    obj = np.linalg.norm(sp.deflection(rob, q, w)[:, :3], axis=1)
+    tcp = rob.T_flange_tcp[:3, 3]
+    k = rob.stiffness
+    obj = {}
+    for i in first:
+        J = oracle.jacobian_fd(q[i], tcp_xyz=tcp)
+        obj[i] = float(np.linalg.norm((J @ ((J.T @ w) / k))[:3]))
     best = np.inf
-    lo, ls = cs.lower_bounds(q)
-    for i in np.argsort(obj):
+    for i in sorted(obj, key=obj.get):
         if obj[i] >= best:
             break
-        if cs.feasible(q[i], (lo[i], ls[i])):
-            best = obj[i]
+        same = np.flatnonzero(np.all(key == key[i], axis=1))         # every γ/winding of that arm
+        for j in same[np.argsort(np.abs(q[same, 5]))]:
+            d = oracle.body_obstacle_distances(q[j], CELL)
+            if min(d.values()) >= cell.clearance and min(oracle.self_distances(q[j], CELL).values()) > 0:
+                best = obj[i]
+                break
     return best
 
 
@@ -86,8 +100,10 @@ def _brute_force(cell, hole, step_deg):
 def test_within_half_percent_of_brute_force(cell, point, axis):
     h = sp.Hole(point, axis, thrust=250.0, torque=3.0)
     r = sp.plan_posture(cell, h)
-    bf = _brute_force(cell, h, 2.0)
+    bf = _brute_force(cell, h, 5.0)
+    assert np.isfinite(bf)
     assert r.objective <= bf * 1.005
+    assert r.objective >= bf * (1 - 1e-6)         # and the planner is not better than the truth
 
 
 def test_tilt_cone_improves_and_stays_in_the_cone(cell):
