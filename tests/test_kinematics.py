@@ -1,7 +1,5 @@
 """FK, Jacobian and IK against independent truths."""
 
-import xml.etree.ElementTree as ET
-
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -9,47 +7,13 @@ from hypothesis import strategies as st
 
 import stiffpose as sp
 from stiffpose.frames import pose_error, rotation_vector, transform
-from conftest import ROOT, random_q
-
-
-# ---------------------------------------------------------------- an independent URDF FK
-def _rpy(r, p, y):
-    cr, sr, cp, spp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
-    return np.array([[cy * cp, cy * spp * sr - sy * cr, cy * spp * cr + sy * sr],
-                     [sy * cp, sy * spp * sr + cy * cr, sy * spp * cr - cy * sr],
-                     [-spp, cp * sr, cp * cr]])
-
-
-def _axis_angle(u, a):
-    u = np.asarray(u, float) / np.linalg.norm(u)
-    K = np.array([[0, -u[2], u[1]], [u[2], 0, -u[0]], [-u[1], u[0], 0]])
-    return np.eye(3) + np.sin(a) * K + (1 - np.cos(a)) * K @ K
+from conftest import random_q
+import oracle
 
 
 def urdf_fk(q, tip="tool0"):
-    """Plain per-joint URDF forward kinematics, written independently of the package."""
-    root = ET.parse(ROOT / "scenarios/robots/fanuc_m10ia/m10ia.urdf").getroot()
-    by_child = {j.find("child").get("link"): j for j in root.findall("joint")}
-    chain, cur = [], tip
-    while cur in by_child:
-        chain.append(by_child[cur])
-        cur = by_child[cur].find("parent").get("link")
-    T = np.eye(4)
-    k = 0
-    for j in reversed(chain):
-        o = j.find("origin")
-        xyz = [float(v) for v in o.get("xyz").split()]
-        rpy = [float(v) for v in o.get("rpy", "0 0 0").split()]
-        A = np.eye(4)
-        A[:3, :3], A[:3, 3] = _rpy(*rpy), xyz
-        T = T @ A
-        if j.get("type") == "revolute":
-            u = [float(v) for v in j.find("axis").get("xyz").split()]
-            Rj = np.eye(4)
-            Rj[:3, :3] = _axis_angle(u, q[k])
-            T = T @ Rj
-            k += 1
-    return T
+    """Plain per-joint URDF forward kinematics, written independently of the package (tests/oracle.py)."""
+    return oracle.link_poses(q)[tip]
 
 
 def test_fk_matches_urdf(robot):
