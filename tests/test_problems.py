@@ -38,8 +38,8 @@ def test_zone_problem_states_its_outcome():
     doc = pb.load_problem(ROOT / "problems/zone_thesis_points.toml")
     res = pb.solve_zone(doc)
     for z in res["zones"]:
-        assert z.fraction >= 0.94
-        assert z.thesis.mask.mean() <= 0.21
+        assert z.fraction >= 0.996
+        assert z.to_dict()["thesis"]["fraction"] <= 0.26       # by solid angle
         assert z.reachable[z.thesis.mask].all()
 
 

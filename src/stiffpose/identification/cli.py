@@ -74,8 +74,11 @@ def solve_identification(doc: dict, as_json: bool, outdir):
     seed = doc.get("seed", 0)
     meas = simulate_measurements(robot, q, w, k_true=k_true, noise=doc.get("noise", "thesis"), rng=seed)
     results = run_methods(meas, robot, doc.get("method", "all"))
+    gaps = missing(results, robot)
     res = {"kind": "identification", "robot": robot.name, "k_true": k_true,
-           "results": [r.to_dict() for r in results]}
+           "results": [r.to_dict() for r in results], "missing": gaps}
     cli._emit(res, as_json, outdir)
     if not as_json:
         cli.out.print(results_table(results, robot, f"{where}: identification"))
+        for line in gaps:
+            cli.out.print(line, markup=False, style="yellow")
