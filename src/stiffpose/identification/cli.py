@@ -26,7 +26,8 @@ def results_table(results, robot, title) -> Table:
             mark = "" if r.identifiable[j] else " ✗"
             cells.append(f"{k:.4g} [{lo:.3g}, {hi:.3g}]{mark}")
         t.add_row(r.method, *cells, f"{r.condition_number:.2e}", f"{r.residual_rms:.3g}")
-    t.caption = "✗ = not identifiable from these data (95 % half-interval over 50 % of the prior)"
+    t.caption = ("✗ = not identifiable from these data: unseen (in the null space of B; no estimate, nan) or its "
+                 "95 % half-interval over 50 % of the prior")
     return t
 
 
