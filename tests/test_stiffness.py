@@ -63,3 +63,13 @@ def test_deflection_bad_input(robot):
         sp.deflection(robot, np.zeros(6), [0, 0, np.nan, 0, 0, 0])
     with pytest.raises(ValueError, match="k: expected strictly positive"):
         sp.deflection(robot, np.zeros(6), np.zeros(6), k=[1, 1, 1, 1, 1, -1])
+
+
+def test_compliance_with_given_stiffness_against_the_urdf_jacobian(robot):
+    import oracle
+    k = np.array([2e7, 5e6, 4e6, 3e4, 5e4, 2e4])
+    for q in random_q(robot, 5, seed=9):
+        J = oracle.jacobian_fd(q)
+        np.testing.assert_allclose(sp.compliance(robot, q, k=k), (J / k) @ J.T, rtol=1e-6, atol=1e-14)
+        w = np.array([100.0, -50.0, 300.0, 2.0, -1.0, 3.0])
+        np.testing.assert_allclose(sp.deflection(robot, q, w, k=k), (J / k) @ J.T @ w, rtol=1e-6, atol=1e-14)
