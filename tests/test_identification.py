@@ -213,3 +213,25 @@ def test_bounded_matches_scipy_lsq_linear(robot):
     assert r.identifiable.all()
     assert np.any(np.isclose(z, lo) | np.isclose(z, hi))   # the bounds matter here
     np.testing.assert_allclose(r.stiffness, robot.stiffness / z, rtol=1e-6)
+
+
+def test_prior_argument_is_the_ridge_target(robot, rig):
+    q, w = rig
+    m = sp.simulate_measurements(robot, q, np.tile([0, 0, -60.0, 0, 0, 0], (len(q), 1)), noise="none")
+    prior = robot.stiffness * np.array([1.5, 0.8, 1.2, 2.0, 0.7, 1.3])
+    r = sp.identify(m, robot, "ridge", prior=prior)
+    unseen = ~r.identifiable
+    np.testing.assert_allclose(r.stiffness[unseen], prior[unseen], rtol=1e-9)
+
+
+def test_unknown_sigma_intervals_match_known_sigma(robot, rig):
+    """Without sigma columns the noise is estimated from the residuals: the intervals must be about
+    as wide as with the true sigma given, and the translational residual is the noise level."""
+    q, w = rig
+    m = sp.simulate_measurements(robot, q, w, k_true=K_TRUE, noise="tracker", rng=7, rotations=False)
+    blind = sp.Measurements(m.q, m.wrench, m.deflection)          # translations only: same relative weights
+    a, b = sp.identify(m, robot, "wls"), sp.identify(blind, robot, "wls")
+    np.testing.assert_allclose(a.stiffness, b.stiffness, rtol=1e-6)
+    wa, wb = np.log(a.ci[:, 1] / a.ci[:, 0]), np.log(b.ci[:, 1] / b.ci[:, 0])
+    np.testing.assert_allclose(wb, wa, rtol=0.25)
+    assert b.residual_rms_m == pytest.approx(5e-6, rel=0.1)          # the tracker's 5 µm
