@@ -140,13 +140,11 @@ def test_zone_in_a_scene_counts_collisions(robot):
     import oracle
     from stiffpose.scenario import load_scenario
     cell = load_scenario(ROOT / "scenarios/cells/m10ia_open_cell.toml")
-    z = sp.dexterous_zone(cell, [0.8, 0.0, 0.1], step_deg=10)
-    alone = sp.dexterous_zone(cell.robot, [0.8, 0.0, 0.1], step_deg=10)
+    z = sp.dexterous_zone(cell, [0.8, 0.0, 0.1], step_deg=15)
+    alone = sp.dexterous_zone(cell.robot, [0.8, 0.0, 0.1], step_deg=15)
     assert z.scene == "m10ia_open_cell" and z.fraction < alone.fraction - 0.3
     assert not z.reachable[:, z.beta > np.deg2rad(15)].any()       # the floor blocks the spindle pointing up
-    rng = np.random.default_rng(0)
-    idx = np.argwhere(z.reachable)
-    for a, b in idx[rng.choice(len(idx), 12, replace=False)]:
+    for a, b in np.argwhere(z.reachable):                           # every witness, by the oracle
         d = oracle.body_obstacle_distances(z.q[a, b], ROOT / "scenarios/cells/m10ia_open_cell.toml")
         assert min(d.values()) >= cell.clearance - 1e-9
         assert min(oracle.self_distances(z.q[a, b], ROOT / "scenarios/cells/m10ia_open_cell.toml").values()) > 0

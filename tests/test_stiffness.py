@@ -73,3 +73,11 @@ def test_compliance_with_given_stiffness_against_the_urdf_jacobian(robot):
         np.testing.assert_allclose(sp.compliance(robot, q, k=k), (J / k) @ J.T, rtol=1e-6, atol=1e-14)
         w = np.array([100.0, -50.0, 300.0, 2.0, -1.0, 3.0])
         np.testing.assert_allclose(sp.deflection(robot, q, w, k=k), (J / k) @ J.T @ w, rtol=1e-6, atol=1e-14)
+
+
+def test_equilibrium_pose_change_is_the_deflection_at_small_loads(robot):
+    q = random_q(robot, 3, seed=11)
+    w = np.array([30.0, -20.0, -60.0, 0.5, 0.2, -0.3])
+    eq = sp.equilibrium(robot, q, w)
+    lin = sp.deflection(robot, q, w)
+    np.testing.assert_allclose(eq.dt, lin, rtol=1e-3, atol=1e-12)     # same sign, same size (first order)
