@@ -266,3 +266,13 @@ def test_posture_cli_hole_csv_and_problem_csv(tmp_path):
     assert res.exit_code == 0, res.stderr
     res = CliRunner().invoke(app, ["posture"])
     assert res.exit_code == 2 and "--hole / --holes" in res.stderr
+
+
+def test_infeasible_reason_outside_the_joint_limits():
+    from dataclasses import replace
+    from stiffpose.scenario import bare_scenario
+    r = sp.load_robot("fanuc_m10ia")
+    lo, hi = r.lower.copy(), r.upper.copy()
+    lo[0], hi[0] = -0.1, 0.1                     # J1 nearly locked: a hole at 90° azimuth needs q1 ≈ ±90°
+    res = sp.plan_posture(bare_scenario(replace(r, lower=lo, upper=hi)), sp.Hole([0.0, 0.9, 0.5], [0, 0, -1]))
+    assert res.status == "infeasible" and res.reason == "outside the joint limits"
