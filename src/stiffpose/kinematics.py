@@ -682,7 +682,12 @@ def _opw_block(chain, opw, Tc, pre, post, lower, upper):
     if singular.any():
         ok &= ~_wrist_family(th, singular & ok, opw, lower, upper)
     ok = _polish(chain, Tc, th, ok, suspect)
-    return th, ok & ~_duplicates(th, ok)
+    # branches coincide only at degenerate geometry (a fold of the arm triangle, the shoulder
+    # circle — both flagged suspect — or a singular wrist): compare just those targets
+    deg = np.flatnonzero((suspect | singular).any(axis=1))
+    if deg.size:
+        ok[deg] &= ~_duplicates(th[deg], ok[deg])
+    return th, ok
 
 
 def opw_ik(chain: Chain, opw: OPWParameters, frames, lower, upper, T, verify: bool = False):
