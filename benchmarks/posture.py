@@ -226,7 +226,7 @@ def study(a):
         ax[1].set_xlabel("radius r [m]")
         ax[1].set_ylabel("‖δp‖ under 60 N [µm]")
         ax[1].legend(fontsize=8)
-        fig.suptitle("dissertation grid (125 points), bare flange, 60 N along the tool axis")
+        fig.suptitle("dissertation grid (125 points), bare flange, floor, 60 N along the tool axis, free tool direction")
         fig.tight_layout()
         Path(a.plot).parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(a.plot, dpi=110)
