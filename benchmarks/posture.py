@@ -109,16 +109,34 @@ def free_quality(a):
     idx = np.linspace(0, len(grid) - 1, min(a.free, len(grid))).round().astype(int)
     gaps, tp = [], []
     t0 = time.perf_counter()
-    for i in idx:
+    for i in (idx if not a.tilt_only else []):
         t = time.perf_counter()
         r = sp.plan_posture(scene, sp.Hole(grid[i], None, thrust=60.0), baselines=False)
         tp.append(time.perf_counter() - t)
         ref, _ = dense_search(robot, grid[i], 60.0, step_deg=1.0, scene=scene)
         gaps.append(r.objective / ref - 1.0)
+    g = np.array(gaps if gaps else [np.nan])
+    if not a.tilt_only:
+        print(f"free axis vs dense search (1° grid + refinement), {len(g)} grid points: max gap {100 * g.max():+.3f} %, "
+              f"median {100 * np.median(g):+.3f} %, {(g > 0.005).sum()} above 0.5 %; planner median "
+              f"{np.median(tp):.2f} s per hole ({time.perf_counter() - t0:.0f} s in all)")
+    gaps, tp = [], []
+    down = np.array([0.0, 0.0, -1.0])
+    for i in idx:
+        t = time.perf_counter()
+        r = sp.plan_posture(scene, sp.Hole(grid[i], down, thrust=60.0), tilt_deg=15.0, baselines=False)
+        tp.append(time.perf_counter() - t)
+        ref, _ = dense_search(robot, grid[i], 60.0, axis=down, tilt_deg=15.0, step_deg=1.0, scene=scene)
+        if r.status != "optimal":
+            assert not np.isfinite(ref), f"planner missed a feasible hole at {grid[i]}"
+            continue
+        gaps.append(r.objective / ref - 1.0)
     g = np.array(gaps)
-    print(f"free axis vs dense search (1° grid + refinement), {len(g)} grid points: max gap {100 * g.max():+.3f} %, "
-          f"median {100 * np.median(g):+.3f} %, {(g > 0.005).sum()} above 0.5 %; planner median "
-          f"{np.median(tp):.2f} s per hole ({time.perf_counter() - t0:.0f} s in all)")
+    print(f"15° tilt cone about straight down vs dense search (1° cap grid + refinement), {len(g)} feasible "
+          f"grid points: max gap {100 * g.max():+.3f} %, median {100 * np.median(g):+.3f} %, "
+          f"{(g > 0.005).sum()} above 0.5 %; planner median {np.median(tp):.2f} s per hole")
+    if not a.quality:
+        return
     cell = sp.load_scenario(CELL)
     gaps, tp = [], []
     for h in random_holes(a.quality, np.random.default_rng(3)):
@@ -237,6 +255,7 @@ def main():
     ap.add_argument("--holes", type=int, default=1000)
     ap.add_argument("--quality", type=int, default=20)
     ap.add_argument("--free", type=int, default=0, help="grid points for the free-axis quality check")
+    ap.add_argument("--tilt-only", action="store_true", help="with --free: only the tilt-cone checks")
     ap.add_argument("--study", action="store_true")
     ap.add_argument("--no-speed", action="store_true")
     ap.add_argument("--plot", default=None)
