@@ -623,7 +623,7 @@ def _folded_theta2(p, T, rows, base, t1, psi, lower, upper, n: int = 720):
         q2w = q2 + TWO_PI * k
         fits &= q2w <= hi[1]
         if fits.any():
-            cost = np.where(fits, np.minimum(np.abs(q2w), np.abs(q2w - TWO_PI * (q2w - TWO_PI >= lo[1]))), np.inf)
+            cost = np.where(fits, np.abs(q2w), np.inf)       # q2w: the smallest in-limit winding
             base[r] = t2[int(np.argmin(cost))]
     return base
 

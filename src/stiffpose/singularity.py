@@ -127,18 +127,13 @@ def _closest_on(pa, za, pb, zb):
 
 
 def arm_measures(robot, q):
-    """TCP positions and the position-dependent measures in one blocked walk of the chain.
+    """TCP positions and the singularity measures in one blocked walk of the chain.
 
-    ``q (..., 6)`` → ``tcp (..., 3)`` [m], ``shoulder (...)`` [m], ``elbow (...)`` [rad]
-    (see :func:`singularity_margins`; NaN for a robot without a spherical wrist).  The
-    shared kernel of :func:`joint_margins` and :func:`stiffpose.workspace_cloud`.
+    ``q (..., 6)`` → ``tcp (..., 3)`` [m], ``wrist (...)`` [-], ``shoulder (...)`` [m],
+    ``elbow (...)`` [rad] (see :func:`singularity_margins`; shoulder and elbow NaN for a
+    robot without a spherical wrist).  The shared kernel of :func:`joint_margins` and
+    :func:`stiffpose.workspace_cloud`.
     """
-    tcp, _, shoulder, elbow = _measures(robot, q)
-    return tcp, shoulder, elbow
-
-
-def _measures(robot, q):
-    """``(tcp, wrist, shoulder, elbow)`` from one blocked walk of the chain."""
     if robot.n != 6:
         raise InputError(f"robot {robot.name!r}: singularity measures need 6 joints, it has {robot.n}")
     q = np.asarray(q, float)
@@ -160,13 +155,8 @@ def _measures(robot, q):
                                        + (z4[0] * z6[1] - z4[1] * z6[0]) ** 2)
         if not geometric:
             continue
-        z4, z5 = zs[3], zs[4]
         # wrist centre: the point of the J5 axis closest to (on) the J4 axis
-        w = ps[4] - ps[3]
-        c = z4[0] * z5[0] + z4[1] * z5[1] + z4[2] * z5[2]
-        t = (c * (z4[0] * w[0] + z4[1] * w[1] + z4[2] * w[2]) - (z5[0] * w[0] + z5[1] * w[1] + z5[2] * w[2])) \
-            / np.maximum(1.0 - c * c, 1e-300)
-        wc = ps[4] + t * z5
+        wc = _closest_on(ps[4].T, zs[4].T, ps[3].T, zs[3].T).T
         p1, p2, p3 = ps[0], ps[1], ps[2]
         z1 = zs[0] * sg[0]
         d = wc - p1
@@ -192,7 +182,7 @@ def wrist_measure(robot, q) -> np.ndarray:
     >>> round(float(wrist_measure(sp.load_robot("fanuc_m10ia"), [0, 0, 0, 0, 0.5, 0])), 6)
     0.479426
     """
-    return _measures(robot, q)[1]
+    return arm_measures(robot, q)[1]
 
 
 def joint_margins(robot, q):
@@ -201,7 +191,7 @@ def joint_margins(robot, q):
     The fast path for large searches; see :func:`singularity_margins`.
     """
     q = check_array(q, "q", (6,), finite=False)
-    _, wrist, shoulder, elbow = _measures(robot, q)
+    _, wrist, shoulder, elbow = arm_measures(robot, q)
     return wrist, shoulder, elbow
 
 

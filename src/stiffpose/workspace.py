@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError
-from .singularity import SingularityLimits, arm_measures, margins_ok, within_margins, wrist_measure
+from .singularity import SingularityLimits, arm_measures, margins_ok, within_margins
 
 
 def thesis_grid() -> np.ndarray:
@@ -80,8 +80,7 @@ def workspace_cloud(robot, samples: int = 100_000, method: str = "random", rng=N
     ((1000, 3), True)
     """
     q = joint_samples(robot, samples, method, rng)
-    tcp, shoulder, elbow = arm_measures(robot, q)
-    wrist = wrist_measure(robot, q)
+    tcp, wrist, shoulder, elbow = arm_measures(robot, q)
     sing = ~margins_ok(wrist, shoulder, elbow, limits) if robot.spherical_wrist else ~within_margins(robot, q, limits)
     return WorkspaceCloud(q, tcp, wrist, shoulder, elbow, sing)
 
