@@ -188,3 +188,12 @@ def test_planning_with_a_numeric_ik_robot_unreachable_hole(root):
     ok = sp.plan_posture(bare_scenario(u), sp.Hole([0.9, 0.1, 0.5], [0, 0, -1]))
     ref = sp.plan_posture(bare_scenario(m), sp.Hole([0.9, 0.1, 0.5], [0, 0, -1]))
     assert ok.status == "optimal" and ok.objective == pytest.approx(ref.objective, rel=1e-9)
+
+
+def test_with_opw_rejects_parameters_that_do_not_fit_the_chain(root):
+    u = sp.load_robot(root / "scenarios/robots/fanuc_m10ia/m10ia.urdf")
+    p = O.OPW_SETS["abb_irb2400"]
+    wrong = OPWParameters(p["a1"], p["a2"], p["b"], p["c1"], p["c2"], p["c3"], p["c4"],
+                          np.asarray(p["offsets"], float), np.asarray(p["signs"], float))
+    with pytest.raises(ValueError, match="opw: parameters do not reproduce the kinematic chain"):
+        u.with_opw(wrong)
