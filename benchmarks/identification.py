@@ -88,7 +88,7 @@ def plot(out, path):
         ax.set_title({"thesis": "(a) dissertation rig: 60 N axial, 0.1 mm noise",
                       "designed": "(b) varied wrenches, tracker noise"}[case])
         ax.grid(alpha=0.3)
-    axes[0].set_ylabel("median |log(k / k_true)|  (50 = non-positive, ∞ or no estimate)")
+    axes[0].set_ylabel("median |log(k / k_true)|\n(50 = non-positive, ∞ or no estimate)")
     axes[1].legend()
     fig.tight_layout()
     fig.savefig(path, dpi=110)
