@@ -113,7 +113,7 @@ def test_zone_cli(tmp_path):
 
 
 def test_on_axis_tool_detection(robot):
-    from stiffpose.dexterity import on_axis_tool
+    from stiffpose.analysis.objectives import on_axis_tool
     from stiffpose.frames import rpy_to_matrix
     assert on_axis_tool(robot)
     assert on_axis_tool(robot.with_tool(transform(p=[0, 0, 0.3])))
@@ -125,7 +125,7 @@ def test_on_axis_tool_detection(robot):
 
 # ---------------------------------------------------------------- fractions by solid angle, scenes
 def test_fraction_is_by_solid_angle():
-    from stiffpose.dexterity import ZoneResult, cell_solid_angles
+    from stiffpose.analysis.zone import ZoneResult, cell_solid_angles
     a = np.deg2rad(np.arange(-180.0, 180.0, 5.0))
     b = np.deg2rad(np.linspace(-90.0, 90.0, 37))
     assert cell_solid_angles(a, b).sum() == pytest.approx(4 * np.pi, rel=1e-12)

@@ -1,4 +1,5 @@
-"""Every public docstring example runs (against the installed package)."""
+"""Every public docstring example runs (against the installed package); examples may use
+``sp`` for ``import stiffpose as sp``, the convention of the README and the docs."""
 
 import doctest
 import importlib
@@ -15,5 +16,5 @@ MODULES = sorted(m.name for m in pkgutil.walk_packages(stiffpose.__path__, "stif
 @pytest.mark.parametrize("name", MODULES)
 def test_docstring_examples(name):
     mod = importlib.import_module(name)
-    res = doctest.testmod(mod, optionflags=doctest.NORMALIZE_WHITESPACE | doctest.ELLIPSIS)
+    res = doctest.testmod(mod, extraglobs={"sp": stiffpose}, optionflags=doctest.NORMALIZE_WHITESPACE | doctest.ELLIPSIS)
     assert res.failed == 0

@@ -6,7 +6,7 @@ from typer.testing import CliRunner
 
 import stiffpose as sp
 from stiffpose.cli import app
-from stiffpose import problem as pb
+from stiffpose.problems import legacy as pb
 from conftest import ROOT
 
 K_TRUE = np.array([13.212, 6.490, 6.436, 0.018, 0.039, 0.0300]) * 1e6

@@ -3,7 +3,7 @@
 import numpy as np
 
 import stiffpose as sp
-from stiffpose import problem as pb
+from stiffpose.problems import legacy as pb
 from conftest import ROOT
 
 

@@ -70,7 +70,7 @@ def test_ur5_exact_singularity_is_not_ok(tmp_path):
     # away from singularities the UR5 is fine, and ok() agrees with the planners' test
     rng = np.random.default_rng(0)
     qs = rng.uniform(-np.pi, np.pi, (200, 6))
-    from stiffpose.singularity import within_margins
+    from stiffpose.analysis.singularity import within_margins
     np.testing.assert_array_equal(sp.singularity_margins(ur, qs).ok(), within_margins(ur, qs))
     assert 0.3 < within_margins(ur, qs).mean() < 1.0
 

@@ -15,7 +15,7 @@ def test_cloud_matches_fk_and_margins(robot):
 
 
 def test_grid_sampling_is_n_per_joint(robot):
-    q = sp.workspace.joint_samples(robot, 3 ** 6, "grid")
+    q = sp.analysis.workspace.joint_samples(robot, 3 ** 6, "grid")
     assert q.shape == (729, 6)
     assert np.allclose(q.min(0), robot.lower) and np.allclose(q.max(0), robot.upper)
 

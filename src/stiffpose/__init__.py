@@ -6,27 +6,28 @@
 (4, 4)
 """
 
-from .errors import InfeasibleError, InputError, SolverError, StiffposeError
-from .frames import abg_to_matrix, matrix_to_abg, tool_direction
-from .kinematics import BRANCH_NAMES, IKSolutions
-from .robot import Robot, load_robot
-from .stiffness import Equilibrium, complementary_stiffness, compliance, deflection, equilibrium
-from . import identification
-from .identification import (Measurements, design_experiment, identify, read_measurements,
+from stiffpose.errors import InfeasibleError, InputError, SolverError, StiffposeError
+from stiffpose.frames import abg_to_matrix, matrix_to_abg, tool_direction
+from stiffpose.io.paths import data_root
+from stiffpose.kinematics import BRANCH_NAMES, IKSolutions
+from stiffpose.robot import Robot, load_robot
+from stiffpose.analysis.stiffness import Equilibrium, complementary_stiffness, compliance, deflection, equilibrium
+from stiffpose import identification
+from stiffpose.identification import (Measurements, design_experiment, identify, read_measurements,
                              simulate_measurements, thesis_grid, thesis_postures, write_measurements)
-from .dexterity import ZoneResult, dexterous_zone, thesis_zone
-from .workspace import CapabilityMap, WorkspaceCloud, capability_map, workspace_cloud
-from .scenario import Scenario, load_scenario
-from .planning.posture import Hole, PostureResult, plan_posture, plan_postures
-from .planning import holes as _holes  # noqa: F401  (sp.planning.holes.read_holes)
-from .planning.holes import read_holes
-from .planning.placement import PlacementProblem, PlacementResult, load_problem, place_worktable
-from .singularity import SingularityLimits, SingularityMargins, singularity_margins
+from stiffpose.analysis.zone import ZoneResult, dexterous_zone, thesis_zone
+from stiffpose.analysis.workspace import CapabilityMap, WorkspaceCloud, capability_map, workspace_cloud
+from stiffpose.scenario import Scenario, load_scenario
+from stiffpose.planning.posture import Hole, PostureResult, plan_posture, plan_postures
+from stiffpose.planning import holes as _holes  # noqa: F401  (sp.planning.holes.read_holes)
+from stiffpose.planning.holes import read_holes
+from stiffpose.planning.placement import PlacementProblem, PlacementResult, load_problem, place_worktable
+from stiffpose.analysis.singularity import SingularityLimits, SingularityMargins, singularity_margins
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "BRANCH_NAMES", "Equilibrium", "IKSolutions", "complementary_stiffness", "compliance", "deflection",
+    "BRANCH_NAMES", "data_root", "Equilibrium", "IKSolutions", "complementary_stiffness", "compliance", "deflection",
     "equilibrium", "InfeasibleError", "InputError", "Robot", "SingularityLimits",
     "SingularityMargins", "SolverError", "StiffposeError", "abg_to_matrix", "load_robot",
     "matrix_to_abg", "singularity_margins", "tool_direction", "identification", "Measurements",

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import InputError
+from stiffpose.errors import InputError
 
 
 def _describe(a: np.ndarray) -> str:
@@ -89,23 +89,3 @@ def check_positive(x, name: str, shape: tuple[int, ...] | None = None) -> np.nda
     if np.any(a <= 0):
         raise InputError(f"{name}: expected strictly positive values, got {a.tolist()}")
     return a
-
-
-def read_text_file(path, what: str = "file") -> str:
-    """The text of a file; a missing file or a folder is an :class:`InputError` naming it.
-
-    >>> read_text_file("/nonexistent.toml")
-    Traceback (most recent call last):
-    ...
-    stiffpose.errors.InputError: /nonexistent.toml: file not found
-    """
-    from pathlib import Path
-    p = Path(path)
-    try:
-        return p.read_text()
-    except FileNotFoundError:
-        raise InputError(f"{p}: file not found") from None
-    except IsADirectoryError:
-        raise InputError(f"{p}: is a directory, expected a {what}") from None
-    except UnicodeDecodeError:
-        raise InputError(f"{p}: not a text file, expected a {what}") from None

@@ -35,12 +35,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError
-from .frames import xyz_rpy_to_transform
-from .robot import Robot, data_root, load_robot  # noqa: F401  (data_root: docstring example)
-from .singularity import SingularityLimits
-from .tomlio import read_toml, resolve
-from .units import factor
+from stiffpose.errors import InputError
+from stiffpose.frames import xyz_rpy_to_transform
+from stiffpose.robot import Robot, data_root, load_robot  # noqa: F401  (data_root: docstring example)
+from stiffpose.analysis.singularity import SingularityLimits
+from stiffpose.io.tomlfile import read_toml, resolve
+from stiffpose.io.units import factor
 
 #: serialises the first build of a cell's collision scene (the scene itself is immutable)
 _BUILD = threading.Lock()
@@ -95,7 +95,7 @@ class Scenario:
             with _BUILD:
                 cs = self.__dict__.get("_collision")
                 if cs is None:
-                    from .collision import CollisionScene
+                    from stiffpose.collision import CollisionScene
                     cs = CollisionScene(self.robot, self.tool, self.obstacles, self.clearance)
                     object.__setattr__(self, "_collision", cs)
         return cs
@@ -228,7 +228,7 @@ def thesis_scene(robot: Robot) -> Scenario:
     >>> [g.name for g in s.obstacles], s.clearance
     (['floor'], 0.0)
     """
-    from .frames import transform
+    from stiffpose.frames import transform
     floor = Geometry("floor", transform(p=[0.3, 0.0, -0.025]), size=np.array([4.0, 4.0, 0.05]))
     return replace(bare_scenario(robot), obstacles=(floor,), name=f"{robot.name} on the floor")
 

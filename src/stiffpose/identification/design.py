@@ -6,8 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import InputError, SolverError
-from .model import observation_matrix
+from stiffpose.errors import InputError, SolverError
+from stiffpose.identification.model import observation_matrix
 
 
 @dataclass(frozen=True, eq=False)

@@ -22,11 +22,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..checks import check_positive
-from ..errors import InputError, SolverError
-from .io import Measurements
-from .model import observation_matrix
-from ..threadlocal import per_thread
+from stiffpose.checks import check_positive
+from stiffpose.errors import InputError, SolverError
+from stiffpose.identification.io import Measurements
+from stiffpose.identification.model import observation_matrix
+from stiffpose.threadlocal import per_thread
 
 METHODS = ("mp", "wls", "bounded", "ridge")
 #: σ assumed when measurements carry none: 0.1 mm and 1 mrad

@@ -14,10 +14,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..checks import check_array
-from ..errors import InputError
-from ..report import write_atomic
-from ..csvio import number, read_table
+from stiffpose.checks import check_array
+from stiffpose.errors import InputError
+from stiffpose.io.files import write_atomic
+from stiffpose.io.csvfile import number, read_table
 
 TRANS = ("dx", "dy", "dz")
 ROT = ("rx", "ry", "rz")

@@ -7,12 +7,12 @@ from types import MappingProxyType
 
 import numpy as np
 
-from ..checks import check_array, check_positive
-from ..errors import InputError
-from ..frames import abg_to_matrix, transform
-from ..stiffness import deflection
-from ..workspace import thesis_grid
-from .io import Measurements
+from stiffpose.checks import check_array, check_positive
+from stiffpose.errors import InputError
+from stiffpose.frames import abg_to_matrix, transform
+from stiffpose.analysis.stiffness import deflection
+from stiffpose.analysis.workspace import thesis_grid
+from stiffpose.identification.io import Measurements
 
 #: the dissertation's noise (docs/method.md §7): translation σ 0.1 mm (accelerometer),
 #: rotation σ 0.05° (MPU-6050 gyro), load cell ±0.1 N, encoders ±0.05°

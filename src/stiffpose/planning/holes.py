@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..csvio import number, read_table
-from ..errors import InputError
-from .posture import Hole
+from stiffpose.io.csvfile import number, read_table
+from stiffpose.errors import InputError
+from stiffpose.planning.posture import Hole
 
 
 def hole_from_table(t: dict, where: str, defaults: dict | None = None, lu: float = 1.0,

@@ -27,11 +27,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError
-from ..frames import rot_z, transform
-from ..scenario import Geometry, Scenario, load_scenario
-from ..tomlio import numbers, resolve
-from .posture import Hole, plan_posture
+from stiffpose.errors import InputError
+from stiffpose.frames import rot_z, transform
+from stiffpose.scenario import Geometry, Scenario, load_scenario
+from stiffpose.io.tomlfile import numbers, resolve
+from stiffpose.planning.posture import Hole, plan_posture
 
 
 @dataclass(frozen=True, eq=False)
@@ -117,7 +117,7 @@ class PlacementResult:
 # --------------------------------------------------------------------------- problem files
 def load_placement(doc: dict) -> PlacementProblem:
     """Validate a ``kind = "placement"`` document (see docs/file-formats.md)."""
-    from .holes import hole_from_table
+    from stiffpose.planning.holes import hole_from_table
     where = str(doc["_path"])
     sc = doc.get("scenario")
     if not isinstance(sc, str):
@@ -162,7 +162,7 @@ def load_placement(doc: dict) -> PlacementProblem:
 def load_problem(path):
     """Load a problem file. ``kind = "placement"`` gives a :class:`PlacementProblem`;
     other kinds give the validated document (a dict with ``kind``)."""
-    from ..problem import load_problem as _load
+    from stiffpose.problems.legacy import load_problem as _load
     doc = _load(path)
     return load_placement(doc) if doc["kind"] == "placement" else doc
 

@@ -26,17 +26,17 @@ no axis).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ..checks import check_array
-from ..dexterity import OBJECTIVES, on_axis_tool, predicted_objective
-from ..errors import InputError
-from ..frames import abg_to_matrix, matrix_to_abg, rot_z, transform
-from ..kinematics import BRANCH_NAMES
-from ..singularity import joint_margins, within_margins
-from ..workspace import sphere_directions
+from stiffpose.checks import check_array
+from stiffpose.analysis.objectives import OBJECTIVES, on_axis_tool, predicted_objective
+from stiffpose.errors import InputError
+from stiffpose.frames import abg_to_matrix, matrix_to_abg, rot_z, transform
+from stiffpose.kinematics import BRANCH_NAMES
+from stiffpose.analysis.singularity import joint_margins, within_margins
+from stiffpose.analysis.workspace import sphere_directions
 
 #: γ search step for clearance [deg]
 GAMMA_STEP = 2.5
@@ -366,7 +366,7 @@ def _reason(scene, hole, dirs) -> str:
     r = scene.robot
     R = _frames(dirs)[:, None] @ rot_z(np.deg2rad(np.arange(0, 360, 30.0)))[None]
     T = transform(R, np.broadcast_to(hole.point, R.shape[:-2] + (3,))).reshape(-1, 4, 4)
-    wide = r._rebuild(lower=np.full(r.n, -1e3), upper=np.full(r.n, 1e3)) if r.opw is not None else r
+    wide = replace(r, lower=np.full(r.n, -1e3), upper=np.full(r.n, 1e3)) if r.opw is not None else r
     if not wide.ik_candidates(T)[1].any():
         return "out of reach"
     q, v, _ = r.ik_candidates(T)
@@ -485,7 +485,7 @@ def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0
     refined, rstatus = False, ""
     can_improve = (tilt > 0) or hole.axis is None or not on_axis
     if refine and can_improve:
-        from .refine import refine as ipopt
+        from stiffpose.planning.refine import refine as ipopt
         axis_t = n_ref if hole.axis is not None else np.zeros(3)
         ct = cos_tilt if hole.axis is not None else -1.0
         starts = [(obj, di, s, q)] + [st for st in _seeds(sr, best_free_at, REFINE_STARTS) if st[1:3] != (di, s)]

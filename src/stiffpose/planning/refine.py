@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..threadlocal import per_thread
+from stiffpose.threadlocal import per_thread
 
 
 def _chain_expr(robot, q):

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .report import write_atomic
+from stiffpose.io.files import write_atomic
 
 
 def _fig():
@@ -136,8 +136,8 @@ def plot_placement(problem, result, path, title: str = "") -> Path:
     base = [m for m in problem.scenario.robot.meshes if m.body == 0]
     if base:
         from scipy.spatial import ConvexHull
-        from .collision import _load_mesh
-        v = np.asarray(_load_mesh(str(base[0].path)).vertices)
+        from stiffpose.collision.geometry import load_mesh
+        v = np.asarray(load_mesh(str(base[0].path)).vertices)
         T = problem.scenario.robot.chain.T_base @ base[0].T_body_mesh
         xy = (v @ T[:3, :3].T + T[:3, 3])[:, :2]
         hv = xy[ConvexHull(xy).vertices]

@@ -18,9 +18,10 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
-from . import frames, report
-from .errors import InfeasibleError, InputError, StiffposeError
-from .kinematics import BRANCH_NAMES
+from stiffpose import frames
+from stiffpose.io import files as report
+from stiffpose.errors import InfeasibleError, InputError, StiffposeError
+from stiffpose.kinematics import BRANCH_NAMES
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="Posture planning for stiff robot drilling (VJM stiffness model).")
@@ -29,7 +30,7 @@ err = Console(stderr=True)
 
 def _version(value: bool):
     if value:
-        from . import __version__
+        from stiffpose import __version__
         typer.echo(f"stiffpose {__version__}")
         raise typer.Exit()
 
@@ -83,7 +84,7 @@ def parse_vec(text: str, n: int, name: str) -> np.ndarray:
 
 
 def _robot(name: str, tool_xyz: Optional[str], tool_rpy: Optional[str], deg: bool):
-    from .robot import load_robot
+    from stiffpose.robot import load_robot
     r = load_robot(name)
     if tool_xyz or tool_rpy:
         xyz = parse_vec(tool_xyz or "0,0,0", 3, "--tool-xyz")
@@ -188,7 +189,7 @@ def solve(problem: Path = typer.Argument(..., help="A problem file, problems/<na
 
     Posture and placement problems write result.json and a figure to --out (default out/<problem name>/).
     """
-    from . import problem as pb
+    from stiffpose.problems import legacy as pb
     doc = pb.load_problem(problem)
     if doc["kind"] == "kinematics":
         res = pb.solve_kinematics(doc)
@@ -213,7 +214,7 @@ def solve(problem: Path = typer.Argument(..., help="A problem file, problems/<na
         zones = res.pop("zones")
         res["zones"] = [z.to_dict() for z in zones]
         if out_dir is not None:
-            from .plots import plot_zone
+            from stiffpose.output.plots import plot_zone
             for i, z in enumerate(zones):
                 plot_zone(z, Path(out_dir) / f"zone_{i + 1}.png")
         _emit(res, json, out_dir)
@@ -231,13 +232,13 @@ def solve(problem: Path = typer.Argument(..., help="A problem file, problems/<na
                           f"{b['alpha_deg']:.0f}, {b['beta_deg']:.0f}" if b else "–")
             out.print(t)
     elif doc["kind"] == "posture":
-        from .planning.posture import plan_postures
+        from stiffpose.planning.posture import plan_postures
         scene, holes, opts = pb.load_posture_problem(doc)
         results = plan_postures(scene, holes, progress=not json, **opts)
         outd = out_dir if out_dir is not None else Path("out") / Path(problem).stem
         _posture_output(results, json, outd, f"{Path(problem).name}: {scene.name}", figure=True)
     elif doc["kind"] == "placement":
-        from .planning.placement import load_placement
+        from stiffpose.planning.placement import load_placement
         outd = out_dir if out_dir is not None else Path("out") / Path(problem).stem
         _placement_run(load_placement(doc), json, outd, outd / "floor.png", None)
     elif doc["kind"] == "workspace":
@@ -245,14 +246,14 @@ def solve(problem: Path = typer.Argument(..., help="A problem file, problems/<na
         cloud = res.pop("cloud")
         res.update(cloud.to_dict())
         if out_dir is not None:
-            from .plots import plot_workspace
+            from stiffpose.output.plots import plot_workspace
             res["plot"] = plot_workspace(cloud, Path(out_dir) / "workspace.png")
         _emit(res, json, out_dir)
         if not json:
             out.print(f"{res['robot']}: {res['samples']} samples, {res['singular_fraction']:.1%} near-singular, "
                       f"bbox {np.round(res['bbox_min'], 3).tolist()} … {np.round(res['bbox_max'], 3).tolist()} m")
     else:
-        from .identification.cli import solve_identification
+        from stiffpose.problems.identification import solve_identification
         solve_identification(doc, json, out_dir)
 
 
@@ -265,8 +266,8 @@ def simulate(robot: str = ROBOT, grid: str = typer.Option("thesis", help="Test g
              output: Path = typer.Option(..., "-o", "--output", help="Measurement CSV to write."),
              json: bool = JSON):
     """Synthetic measurements of the dissertation's rig (VJM model plus its noise)."""
-    from .identification import simulate_measurements, thesis_postures, write_measurements
-    from .robot import load_robot
+    from stiffpose.identification import simulate_measurements, thesis_postures, write_measurements
+    from stiffpose.robot import load_robot
     r = load_robot(robot)
     if grid != "thesis":
         raise InputError(f"--grid: expected 'thesis', got {grid!r}")
@@ -285,9 +286,9 @@ def identify(data: Path = typer.Argument(..., help="Measurement CSV."), robot: s
              method: str = typer.Option("all", help="mp | wls | bounded | ridge | all"),
              json: bool = JSON, out_dir: Optional[Path] = OUT):
     """Identify joint stiffness from measurements; compare the estimators."""
-    from .identification import read_measurements
-    from .identification.cli import missing, results_table, run_methods
-    from .robot import load_robot
+    from stiffpose.identification import read_measurements
+    from stiffpose.problems.identification import missing, results_table, run_methods
+    from stiffpose.robot import load_robot
     r = load_robot(robot)
     meas = read_measurements(data, r.n)
     results = run_methods(meas, r, method)
@@ -312,7 +313,7 @@ def deflection(q: str = QARG,
                tool_xyz: Optional[str] = TOOL_XYZ, tool_rpy: Optional[str] = TOOL_RPY,
                json: bool = JSON, out_dir: Optional[Path] = OUT):
     """Predicted TCP deflection (VJM model) of a posture under a load."""
-    from .stiffness import deflection as _defl
+    from stiffpose.analysis.stiffness import deflection as _defl
     r, qv = _robot_q(robot, tool_xyz, tool_rpy, deg, q)
     w = parse_vec(wrench, 6, "--wrench")
     dt = _defl(r, qv, w, complementary=complementary)
@@ -349,8 +350,8 @@ def workspace(robot: str = ROBOT, samples: int = typer.Option(100_000, help="Joi
               directions: int = typer.Option(50, help="Capability-map tool directions per voxel."),
               json: bool = JSON, out_dir: Optional[Path] = OUT):
     """Workspace cloud: reachable vs near-singular samples (3-D and top/front/side views)."""
-    from .robot import load_robot
-    from .workspace import capability_map, workspace_cloud
+    from stiffpose.robot import load_robot
+    from stiffpose.analysis.workspace import capability_map, workspace_cloud
     r = load_robot(robot)
     c = workspace_cloud(r, samples, method, rng=seed)
     res = {"robot": r.name, **c.to_dict()}
@@ -358,7 +359,7 @@ def workspace(robot: str = ROBOT, samples: int = typer.Option(100_000, help="Joi
         cm = capability_map(r, voxel=voxel, directions=directions, progress=not json)
         res["capability"] = {**cm.to_dict(), "file": cm.save(capability)}
     if plot:
-        from .plots import plot_workspace
+        from stiffpose.output.plots import plot_workspace
         res["plot"] = plot_workspace(c, plot, title=f"{r.name}: {len(c.points)} samples")
     _emit(res, json, out_dir)
     if not json:
@@ -383,12 +384,12 @@ def zone(point: str = typer.Option(..., help="Point x,y,z in world [m]."), robot
                                                              "collisions (self, floor, obstacles) count too."),
          json: bool = JSON, out_dir: Optional[Path] = OUT):
     """Exact α/β dexterous zone at a point (all branches, limits, singularity margins[, collisions])."""
-    from .dexterity import dexterous_zone
+    from stiffpose.analysis.zone import dexterous_zone
     r = _robot(robot, tool_xyz, tool_rpy, False)
     p = parse_vec(point, 3, "--point")
     w = parse_vec(wrench, 6, "--wrench") if wrench else None
     if scenario is not None:
-        from .scenario import load_scenario
+        from stiffpose.scenario import load_scenario
         sc = load_scenario(scenario)
         r = sc.robot
         with out.status(f"dexterous zone at {p.tolist()} with the collisions of {sc.name}…"):
@@ -397,7 +398,7 @@ def zone(point: str = typer.Option(..., help="Point x,y,z in world [m]."), robot
         z = dexterous_zone(r, p, step, w, objective=objective)
     res = {"robot": r.name, **z.to_dict()}
     if plot:
-        from .plots import plot_zone
+        from stiffpose.output.plots import plot_zone
         res["plot"] = plot_zone(z, plot)
     _emit(res, json, out_dir)
     if not json:
@@ -445,7 +446,7 @@ def _posture_output(results, as_json, out_dir, title, figure: bool):
     res = {"kind": "posture", "holes": [r.to_dict() for r in results],
            "status": "ok" if all(r.status == "optimal" for r in results) else "infeasible"}
     if out_dir is not None and figure:
-        from .plots import plot_postures
+        from stiffpose.output.plots import plot_postures
         res["figure"] = plot_postures(results, Path(out_dir) / "postures.png", title=title)
     _emit(res, as_json, out_dir)
     if not as_json:
@@ -471,11 +472,11 @@ def posture(hole: Optional[str] = typer.Option(None, help="Hole point x,y,z in w
             tilt: float = typer.Option(0.0, help="Tilt tolerance cone around the axis [deg]."),
             json: bool = JSON, out_dir: Optional[Path] = OUT):
     """Plan the least-deflection drilling posture for one hole."""
-    from .planning.posture import Hole, plan_posture
-    from .robot import data_root
-    from .scenario import load_scenario
-    from .planning.holes import read_holes
-    from .planning.posture import plan_postures
+    from stiffpose.planning.posture import Hole, plan_posture
+    from stiffpose.robot import data_root
+    from stiffpose.scenario import load_scenario
+    from stiffpose.planning.holes import read_holes
+    from stiffpose.planning.posture import plan_postures
     if (hole is None) == (holes is None):
         raise InputError("--hole / --holes: give one hole point (--hole x,y,z) or a hole CSV (--holes FILE)")
     sc = load_scenario(scenario or data_root() / "scenarios/cells/m10ia_drilling_cell.toml")
@@ -492,11 +493,11 @@ def posture(hole: Optional[str] = typer.Option(None, help="Hole point x,y,z in w
 
 
 def _placement_run(problem_obj, as_json, out_dir, plot, workers):
-    from .planning.placement import place_worktable
+    from stiffpose.planning.placement import place_worktable
     r = place_worktable(problem_obj, progress=not as_json, workers=workers)
     res = {"kind": "placement", **r.to_dict()}
     if plot is not None and r.status == "optimal":
-        from .plots import plot_placement
+        from stiffpose.output.plots import plot_placement
         res["plot"] = plot_placement(problem_obj, r, plot, title=f"{problem_obj.name}: worktable placement")
     _emit(res, as_json, out_dir)
     if not as_json:
@@ -519,8 +520,8 @@ def place(problem: Path = typer.Argument(..., help="A placement problem file."),
           workers: Optional[int] = typer.Option(None, help="Worker processes (default: all cores)."),
           json: bool = JSON, out_dir: Optional[Path] = OUT):
     """Place the worktable so the whole hole pattern is drilled with the least predicted deflection."""
-    from .planning.placement import load_placement
-    from . import problem as pb
+    from stiffpose.planning.placement import load_placement
+    from stiffpose.problems import legacy as pb
     doc = pb.load_problem(problem)
     if doc["kind"] != "placement":
         raise InputError(f"{problem}: kind: expected 'placement' for stiffpose place, got {doc['kind']!r}")

@@ -10,9 +10,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .checks import read_text_file
-from .errors import InputError
-from .units import factor
+from stiffpose.io.files import read_text_file
+from stiffpose.errors import InputError
+from stiffpose.io.units import factor
 
 _HEAD = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_]*)\s*(?:\[\s*([^\]]+)\s*\])?\s*$")
 

@@ -13,7 +13,7 @@ from types import MappingProxyType
 
 import numpy as np
 
-from .errors import InputError
+from stiffpose.errors import InputError
 
 #: factor that turns a value in the unit into SI (m, rad, N, N·m)
 FACTORS = MappingProxyType({

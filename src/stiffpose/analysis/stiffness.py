@@ -15,10 +15,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import kinematics as kin
-from .checks import check_array, check_positive
-from .errors import SolverError
-from .frames import pose_error
+from stiffpose import kinematics as kin
+from stiffpose.checks import check_array, check_positive
+from stiffpose.errors import SolverError
+from stiffpose.frames import pose_error
 
 
 def _k(robot, k) -> np.ndarray:

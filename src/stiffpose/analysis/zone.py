@@ -15,59 +15,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .checks import check_array
-from .errors import InputError
-from .frames import abg_to_matrix, transform
-from .singularity import SingularityLimits, within_margins
-
-OBJECTIVES = ("norm", "lateral", "worst_case")
-
-
-def on_axis_tool(robot) -> bool:
-    """True when the TCP lies on the last joint's axis, its z-axis is parallel to it, and
-    the joint can turn a full 2π: then γ about the tool axis is a pure J6 rotation."""
-    T = robot.chain.F[-1] @ robot.chain.T_tip          # TCP in the frame J6 rotates about z
-    on_axis = np.hypot(T[0, 3], T[1, 3]) < 1e-12
-    parallel = abs(abs(T[2, 2]) - 1.0) < 1e-12
-    return bool(on_axis and parallel and robot.upper[-1] - robot.lower[-1] >= 2 * np.pi - 1e-9)
-
-
-def tool_wrench(R, wrench_tool) -> np.ndarray:
-    """A wrench given in tool axes, expressed in world: ``R (..., 3, 3)``, ``(6,)`` → ``(..., 6)``."""
-    w = np.asarray(wrench_tool, float)
-    return np.concatenate([R @ w[:3], R @ w[3:]], axis=-1)
-
-
-def deflection_objective(dt, d, wrench_world, C=None, objective: str = "norm") -> np.ndarray:
-    """Scalar deflection measure [m] (docs/method.md §8).
-
-    ``norm`` ‖δp‖; ``lateral`` the part of δp perpendicular to the tool axis
-    ``d``; ``worst_case`` ‖F‖ · σ_max of the translational compliance ``C``.
-    """
-    dp = dt[..., :3]
-    if objective == "norm":
-        return np.linalg.norm(dp, axis=-1)
-    if objective == "lateral":
-        return np.linalg.norm(dp - np.sum(dp * d, axis=-1, keepdims=True) * d, axis=-1)
-    if objective == "worst_case":
-        if C is None:
-            raise InputError("worst_case objective needs the compliance")
-        s = np.linalg.eigvalsh(0.5 * (C[..., :3, :3] + np.swapaxes(C[..., :3, :3], -1, -2)))[..., -1]
-        return np.linalg.norm(wrench_world[..., :3], axis=-1) * s
-    raise InputError(f"objective: expected one of {', '.join(OBJECTIVES)}, got {objective!r}")
-
-
-def predicted_objective(robot, q, d, w, objective: str = "norm"):
-    """Objective [m] and deflection twist of postures under their loads, batched.
-
-    ``q (..., n)``, tool axes ``d (..., 3)``, wrenches ``w (..., 6)`` in world →
-    ``(objective (...), dt (..., 6))`` with ``dt = J K⁻¹ Jᵀ w``.
-    """
-    J = robot.jacobian(q)
-    C = (J / robot.require_stiffness()) @ np.swapaxes(J, -1, -2)
-    dt = np.einsum("...ab,...b->...a", C, w)
-    return deflection_objective(dt, d, w, C, objective), dt
-
+from stiffpose.checks import check_array
+from stiffpose.errors import InputError
+from stiffpose.frames import abg_to_matrix, transform
+from stiffpose.analysis.objectives import OBJECTIVES, gamma_samples, on_axis_tool, predicted_objective, tool_wrench
+from stiffpose.analysis.singularity import SingularityLimits, within_margins
 
 @dataclass(frozen=True, eq=False)
 class ThesisZone:
@@ -190,15 +142,6 @@ def thesis_zone(robot, point, alpha, beta) -> ThesisZone | None:
     return ThesisZone(beta_range, a0 - sig, a0 + sig, mask)
 
 
-def _gammas(robot, wrench, n_gamma):
-    if n_gamma is not None:
-        if int(n_gamma) < 1:
-            raise InputError(f"n_gamma: expected ≥ 1, got {n_gamma}")
-        return np.linspace(-np.pi, np.pi, int(n_gamma), endpoint=False)
-    lateral = wrench is not None and (np.any(np.asarray(wrench)[[0, 1, 3, 4]] != 0))
-    return np.zeros(1) if on_axis_tool(robot) and not lateral else np.deg2rad(np.arange(-180, 180, 10.0))
-
-
 def evaluate_directions(robot, point, alpha, beta, gamma, wrench=None, limits=None,
                         objective: str = "norm"):
     """Feasibility and deflection of every (α, β, γ, branch) at ``point``.
@@ -316,7 +259,7 @@ def dexterous_zone(robot, point, step_deg: float = 5.0, wrench=None, limits=None
         raise InputError(f"objective: expected one of {', '.join(OBJECTIVES)}, got {objective!r}")
     alpha = np.deg2rad(np.arange(-180.0, 180.0 - 1e-9, step_deg))
     beta = np.deg2rad(np.linspace(-90.0, 90.0, int(round(180.0 / step_deg)) + 1))
-    gam = _gammas(robot, wrench, n_gamma)
+    gam = gamma_samples(robot, wrench, n_gamma)
     if scene is not None and n_gamma is None and len(gam) == 1:
         gam = np.deg2rad(np.arange(-180.0, 180.0, 30.0))
     q, feas, br, obj = evaluate_directions(robot, p, alpha[:, None, None], beta[None, :, None],

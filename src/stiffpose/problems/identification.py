@@ -6,10 +6,10 @@ from __future__ import annotations
 import numpy as np
 from rich.table import Table
 
-from ..errors import InputError
-from ..tomlio import numbers
-from .estimators import METHODS, identify
-from .simulate import simulate_measurements, thesis_postures
+from stiffpose.errors import InputError
+from stiffpose.io.tomlfile import numbers
+from stiffpose.identification.estimators import METHODS, identify
+from stiffpose.identification.simulate import simulate_measurements, thesis_postures
 
 
 def results_table(results, robot, title) -> Table:
@@ -62,8 +62,8 @@ def run_methods(meas, robot, method: str):
 
 def solve_identification(doc: dict, as_json: bool, outdir):
     """``kind = "identification"``: simulate the described rig, identify with each method."""
-    from .. import cli
-    from ..problem import _robot_of
+    from stiffpose import cli
+    from stiffpose.problems.legacy import _robot_of
     where = str(doc["_path"])
     robot = _robot_of(doc, where)
     grid = doc.get("grid", "thesis")

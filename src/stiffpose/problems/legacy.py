@@ -12,11 +12,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError
-from .frames import abg_to_matrix, pose_error, rpy_to_matrix, transform
-from .robot import Robot, data_root, load_robot  # noqa: F401  (data_root: docstring example)
-from .tomlio import numbers, read_toml, resolve
-from .units import factor
+from stiffpose.errors import InputError
+from stiffpose.frames import abg_to_matrix, pose_error, rpy_to_matrix, transform
+from stiffpose.robot import Robot, data_root, load_robot  # noqa: F401  (data_root: docstring example)
+from stiffpose.io.tomlfile import numbers, read_toml, resolve
+from stiffpose.io.units import factor
 
 KINDS = ("posture", "placement", "kinematics", "identification", "zone", "workspace")
 
@@ -92,7 +92,7 @@ def solve_kinematics(doc: dict) -> dict:
 
 def solve_zone(doc: dict) -> dict:
     """Dexterous zones at listed points: ``points``, ``step_deg``, optional ``wrench`` (tool axes)."""
-    from .dexterity import dexterous_zone
+    from stiffpose.analysis.zone import dexterous_zone
     where = str(doc["_path"])
     robot = _robot_of(doc, where)
     pts = doc.get("points")
@@ -111,7 +111,7 @@ def solve_zone(doc: dict) -> dict:
 
 def solve_workspace(doc: dict) -> dict:
     """A workspace cloud: ``samples``, ``method`` (random | grid), ``seed``."""
-    from .workspace import workspace_cloud
+    from stiffpose.analysis.workspace import workspace_cloud
     where = str(doc["_path"])
     robot = _robot_of(doc, where)
     n = doc.get("samples", 100000)
@@ -125,8 +125,8 @@ def load_posture_problem(doc: dict):
     """``kind = "posture"``: ``scenario``, ``objective``, ``tilt_deg``, ``[defaults]``
     (thrust, torque, axis for holes that do not give them), ``[[holes]]`` and/or
     ``holes_csv``.  Returns ``(scenario, holes, options)``."""
-    from .planning.holes import hole_from_table, read_holes
-    from .scenario import load_scenario
+    from stiffpose.planning.holes import hole_from_table, read_holes
+    from stiffpose.scenario import load_scenario
     where = str(doc["_path"])
     sc = doc.get("scenario")
     if not isinstance(sc, str):

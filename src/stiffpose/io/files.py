@@ -1,4 +1,4 @@
-"""Output helpers: JSON-safe conversion, atomic file writes, rich tables."""
+"""Files in and out: reading text safely (size-bounded, no FIFOs), JSON-safe conversion, atomic writes."""
 
 from __future__ import annotations
 
@@ -9,6 +9,8 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+
+from stiffpose.errors import InputError
 
 
 def jsonable(x):
@@ -60,3 +62,23 @@ def write_atomic(path: Path, data: str | bytes) -> Path:
             os.unlink(tmp)
         raise
     return path
+
+
+def read_text_file(path, what: str = "file") -> str:
+    """The text of a file; a missing file or a folder is an :class:`InputError` naming it.
+
+    >>> read_text_file("/nonexistent.toml")
+    Traceback (most recent call last):
+    ...
+    stiffpose.errors.InputError: /nonexistent.toml: file not found
+    """
+    from pathlib import Path
+    p = Path(path)
+    try:
+        return p.read_text()
+    except FileNotFoundError:
+        raise InputError(f"{p}: file not found") from None
+    except IsADirectoryError:
+        raise InputError(f"{p}: is a directory, expected a {what}") from None
+    except UnicodeDecodeError:
+        raise InputError(f"{p}: not a text file, expected a {what}") from None

@@ -28,9 +28,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import kinematics as kin
-from .checks import check_array
-from .errors import InputError
+from stiffpose import kinematics as kin
+from stiffpose.kinematics.structure import closest_on_line
+from stiffpose.checks import check_array
+from stiffpose.errors import InputError
 
 
 @dataclass(frozen=True)
@@ -94,38 +95,6 @@ class SingularityMargins:
                 "inv_condition": self.inv_condition.tolist()}
 
 
-def spherical_wrist(chain) -> bool:
-    """True when the last three joint axes meet in one point and J2 ∥ J3 at random postures
-    (the structure the per-type measures need).
-
-    >>> import stiffpose as sp
-    >>> spherical_wrist(sp.load_robot("fanuc_m10ia").chain)
-    True
-    """
-    if chain.n != 6:
-        return False
-    q = np.random.default_rng(7).uniform(-np.pi, np.pi, (8, 6))
-    z, p = kin.chain_axes(chain, q)
-    c45 = _closest_on(p[:, 4], z[:, 4], p[:, 3], z[:, 3])
-    c56 = _closest_on(p[:, 4], z[:, 4], p[:, 5], z[:, 5])
-    meet = np.all(np.isfinite(c45)) and np.abs(c45 - c56).max() < 1e-9
-    d4 = np.linalg.norm(np.cross(c45 - p[:, 3], z[:, 3]), axis=-1).max()
-    d6 = np.linalg.norm(np.cross(c45 - p[:, 5], z[:, 5]), axis=-1).max()
-    parallel = np.linalg.norm(np.cross(z[:, 1], z[:, 2]), axis=-1).max() < 1e-9
-    return bool(meet and d4 < 1e-9 and d6 < 1e-9 and parallel)
-
-
-def _closest_on(pa, za, pb, zb):
-    """Point of line a (point pa, unit direction za) closest to line b, ``(..., 3)`` (NaN if parallel)."""
-    w = pa - pb
-    c = np.sum(za * zb, axis=-1)
-    den = 1.0 - c * c
-    with np.errstate(invalid="ignore", divide="ignore"):
-        t = (c * np.sum(zb * w, axis=-1) - np.sum(za * w, axis=-1)) / den
-    t = np.where(den > 1e-12, t, np.nan)
-    return pa + t[..., None] * za
-
-
 def arm_measures(robot, q):
     """TCP positions and the singularity measures in one blocked walk of the chain.
 
@@ -148,7 +117,7 @@ def arm_measures(robot, q):
     geometric = robot.spherical_wrist
     for a in range(0, N, kin.CHUNK):             # blocks keep the temporaries in cache
         qb = q2[a:a + kin.CHUNK]
-        frame, (zs, ps) = kin._walk(robot.chain, qb, joints=True)
+        frame, (zs, ps) = kin.walk(robot.chain, qb, joints=True)
         tcp[a:a + len(qb)] = frame[3].T
         z4, z6 = zs[3], zs[5]
         wrist[a:a + len(qb)] = np.sqrt((z4[1] * z6[2] - z4[2] * z6[1]) ** 2 + (z4[2] * z6[0] - z4[0] * z6[2]) ** 2
@@ -156,7 +125,7 @@ def arm_measures(robot, q):
         if not geometric:
             continue
         # wrist centre: the point of the J5 axis closest to (on) the J4 axis
-        wc = _closest_on(ps[4].T, zs[4].T, ps[3].T, zs[3].T).T
+        wc = closest_on_line(ps[4].T, zs[4].T, ps[3].T, zs[3].T).T
         p1, p2, p3 = ps[0], ps[1], ps[2]
         z1 = zs[0] * sg[0]
         d = wc - p1

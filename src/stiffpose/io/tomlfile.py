@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .checks import read_text_file
-from .errors import InputError
+from stiffpose.io.files import read_text_file
+from stiffpose.errors import InputError
 
 
 def read_toml(path) -> dict:
@@ -29,7 +29,7 @@ def resolve(base: Path, rel: str) -> Path:
     cand = (Path(base).parent / p)
     if cand.exists():
         return cand
-    from .robot import data_root
+    from stiffpose.io.paths import data_root
     bundled = data_root() / Path(*[part for part in p.parts if part != ".."])
     return bundled if bundled.exists() else cand
 

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError
-from .singularity import SingularityLimits, arm_measures, margins_ok, within_margins
+from stiffpose.errors import InputError
+from stiffpose.analysis.singularity import SingularityLimits, arm_measures, margins_ok, within_margins
 
 
 def thesis_grid() -> np.ndarray:
@@ -111,7 +111,7 @@ class CapabilityMap:
     def save(self, path) -> Path:
         """Write an ``.npz`` (atomically)."""
         import io
-        from .report import write_atomic
+        from stiffpose.io.files import write_atomic
         buf = io.BytesIO()
         np.savez_compressed(buf, centres=self.centres, fraction=self.fraction, voxel=self.voxel,
                             directions=self.directions,
@@ -137,7 +137,7 @@ def capability_map(robot, voxel: float = 0.05, directions: int = 50, wrench=None
     branch inside the limits and singularity margins?  With ``wrench`` (6,)
     in tool axes, also the best predicted deflection ‖δp‖ over the feasible
     (direction, branch) pairs.  γ is sampled only when it can matter (see
-    :func:`stiffpose.dexterity.dexterous_zone`).
+    :func:`stiffpose.analysis.zone.dexterous_zone`).
 
     Examples
     --------
@@ -146,7 +146,7 @@ def capability_map(robot, voxel: float = 0.05, directions: int = 50, wrench=None
     >>> bool(m.fraction.max() == 1.0)
     True
     """
-    from .dexterity import _gammas
+    from stiffpose.analysis.objectives import gamma_samples
     if not voxel > 0:
         raise InputError(f"voxel: expected a positive size [m], got {voxel}")
     o = robot.opw
@@ -171,7 +171,7 @@ def capability_map(robot, voxel: float = 0.05, directions: int = 50, wrench=None
     d = sphere_directions(directions)
     beta = np.arcsin(np.clip(d[:, 2], -1, 1))
     alpha = np.arctan2(d[:, 1], d[:, 0])
-    gam = _gammas(robot, wrench, None)
+    gam = gamma_samples(robot, wrench, None)
     frac = np.zeros(len(c))
     best = None if wrench is None else np.full(len(c), np.nan)
     block = max(1, 4096 // (len(d) * len(gam)))
@@ -192,7 +192,7 @@ def capability_map(robot, voxel: float = 0.05, directions: int = 50, wrench=None
 
 def _eval_block(robot, centres, alpha, beta, gam, wrench, limits):
     """evaluate_directions over voxels × directions × γ, point varying per voxel."""
-    from .dexterity import evaluate_directions
+    from stiffpose.analysis.zone import evaluate_directions
     b, D, G = len(centres), len(alpha), len(gam)
     A = np.broadcast_to(alpha[None, :, None], (b, D, G))
     B = np.broadcast_to(beta[None, :, None], (b, D, G))

@@ -1,0 +1,5 @@
+"""``python -m stiffpose.cli``."""
+
+from stiffpose.cli.app import main
+
+main()

@@ -1,0 +1,137 @@
+"""OPW inverse kinematics of a chain: the model placed on the chain and checked, every in-limit
+solution (polished, windings), one representative per branch."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from stiffpose.errors import InputError
+from stiffpose.frames import inv_transform
+from stiffpose.kinematics.chain import CHUNK, Chain, chain_axes, chain_fk
+from stiffpose.kinematics.numeric import IK_TOL, check_targets, dls_solve, pack, residuals
+from stiffpose.kinematics.opw import OPWParameters, duplicates, opw_fk, opw_ik_raw, wrist_family
+from stiffpose.kinematics.solutions import TWO_PI, pack_rows, wind_rows
+
+
+def _polish(chain, T2, q, ok, suspect):
+    """Newton-polish the suspect candidates of ``q (B, S, n)`` in place; drop
+    those that still miss the target by more than :data:`IK_TOL`."""
+    B, S, n = q.shape
+    if not np.any(suspect):
+        return ok
+    b, s = np.nonzero(suspect)
+    Tt = T2[b]
+    q0 = q[b, s]
+    r0 = residuals(chain, Tt, q0).max(axis=1)
+    qp, ep = dls_solve(chain, Tt, q0, iters=8, damping=1e-12, tol=1e-14)
+    better = ep.max(axis=1) < r0
+    q[b[better], s[better]] = qp[better]
+    final = np.where(better, ep.max(axis=1), r0)
+    ok = ok.copy()
+    ok[b, s] = final <= IK_TOL
+    return ok
+
+
+
+def _opw_block(chain, opw, Tc, pre, post, lower, upper):
+    """Closed-form candidates of one block of targets in public joint coordinates, polished,
+    singular wrists placed inside the limits, duplicates removed: ``(θ (b, 8, 6), ok (b, 8))``."""
+    th, suspect, singular = opw_ik_raw(opw, pre @ Tc @ post, lower, upper)
+    th += opw.offsets
+    th *= opw.sign_corrections
+    ok = ~np.isnan(th[..., 0])
+    if singular.any():
+        ok &= ~wrist_family(th, singular & ok, opw, lower, upper)
+    ok = _polish(chain, Tc, th, ok, suspect)
+    # branches coincide only at degenerate geometry (a fold of the arm triangle, the shoulder
+    # circle — both flagged suspect — or a singular wrist): compare just those targets
+    deg = np.flatnonzero((suspect | singular).any(axis=1))
+    if deg.size:
+        ok[deg] &= ~duplicates(th[deg], ok[deg])
+    return th, ok
+
+
+def opw_ik(chain: Chain, opw: OPWParameters, frames, lower, upper, T, verify: bool = False):
+    """All in-limit solutions of an OPW robot. See :class:`IKSolutions`.
+
+    The closed form is exact to round-off except next to a fold of the arm
+    triangle; those candidates get a Newton polish.  ``verify=True``
+    additionally checks every returned solution by FK (slower; the test suite
+    does this over ≥ 10,000 poses).  Large batches are processed in blocks of
+    :data:`CHUNK` poses so that the work stays in cache.  ``frames`` =
+    ``(T_world_opwbase, T_opwflange_tip)`` from :func:`check_opw_consistency`.
+    """
+    T2, batch = check_targets(T)
+    pre, post = inv_transform(frames[0]), inv_transform(frames[1])
+    parts = []
+    for a in range(0, max(len(T2), 1), CHUNK):
+        th, ok = _opw_block(chain, opw, T2[a:a + CHUNK], pre, post, lower, upper)
+        sol, src, per = wind_rows(th, ok, lower, upper)
+        parts.append((sol, src % 8, per))
+    return pack(chain, T2, pack_rows(parts, chain.n), batch, True, "opw", verify)
+
+
+def opw_ik_candidates(chain: Chain, opw: OPWParameters, frames, lower, upper, T):
+    """One in-limit representative per OPW branch (no winding expansion): the fast path
+    for feasibility searches.
+
+    Returns ``q (..., 8, 6)`` (each joint at the in-limit 2π winding nearest
+    to 0, i.e. the least travel from the home pose; NaN where none),
+    ``valid (..., 8)``.  Windings change neither FK, the
+    Jacobian nor the singularity measures, so a branch is feasible iff its
+    representative is.
+    """
+    T2, batch = check_targets(T)
+    pre, post = inv_transform(frames[0]), inv_transform(frames[1])
+    lo, hi = np.asarray(lower, float), np.asarray(upper, float)
+    q_out = np.empty((len(T2), 8, 6))
+    v_out = np.empty((len(T2), 8), dtype=bool)
+    for a in range(0, len(T2), CHUNK):
+        Tc = T2[a:a + CHUNK]
+        th, ok = _opw_block(chain, opw, Tc, pre, post, lo, hi)
+        with np.errstate(invalid="ignore"):
+            qn = np.pi - np.mod(np.pi - th, TWO_PI)              # (−π, π]
+            qn = np.where(qn < lo - 1e-12, qn + TWO_PI, qn)
+            qn = np.where(qn > hi + 1e-12, qn - TWO_PI, qn)
+            inl = np.all((qn >= lo - 1e-12) & (qn <= hi + 1e-12), axis=-1)
+        ok &= inl
+        q_out[a:a + len(Tc)] = np.where(ok[..., None], np.clip(qn, lo, hi), np.nan)
+        v_out[a:a + len(Tc)] = ok
+    return q_out.reshape(batch + (8, 6)), v_out.reshape(batch + (8,))
+
+
+def check_opw_consistency(chain: Chain, opw: OPWParameters, n_samples: int = 64):
+    """Place the OPW model on the chain and verify it.
+
+    The OPW base frame is found from the chain's geometry at the OPW zero pose
+    (θ = 0, i.e. ``q = sign · offset``): its z-axis is the J1 axis (the
+    direction in which θ1 grows), its y-axis the J2 axis, its origin on the J1
+    axis ``c1`` below the J2 axis — so a URDF whose root frame is anywhere, or
+    a base pose, is handled.  Returns ``(T_world_opwbase, T_opwflange_tip)``
+    (the latter: OPW flange → chain TCP) and raises :class:`InputError` unless
+    the OPW forward kinematics then reproduces the chain to 1e-9 over random
+    configurations.
+    """
+    q0 = opw.sign_corrections * opw.offsets                     # θ_opw = 0
+    z, p = chain_axes(chain, q0)
+    zb = opw.sign_corrections[0] * z[0]
+    yb = opw.sign_corrections[1] * z[1]
+    yb = yb - (yb @ zb) * zb
+    if np.linalg.norm(yb) < 1e-9:
+        raise InputError("opw: the J2 axis is parallel to the J1 axis; not an ortho-parallel robot")
+    yb /= np.linalg.norm(yb)
+    origin = p[0] + ((p[1] - p[0]) @ zb - opw.c1) * zb
+    P = np.eye(4)
+    P[:3, :3] = np.column_stack([np.cross(yb, zb), yb, zb])
+    P[:3, 3] = origin
+    rng = np.random.default_rng(12345)
+    q = rng.uniform(-np.pi, np.pi, (n_samples, 6))
+    q[0] = 0.0
+    T_chain = inv_transform(P) @ chain_fk(chain, q)
+    T_opw = opw_fk(opw, q * opw.sign_corrections - opw.offsets)
+    X = inv_transform(T_opw[0]) @ T_chain[0]
+    err = np.abs(T_opw @ X - T_chain).max()
+    if err > 1e-9:
+        raise InputError(f"opw: parameters do not reproduce the kinematic chain "
+                         f"(max FK difference {err:.3e} over random poses, expected ≤ 1e-9)")
+    return P, X
