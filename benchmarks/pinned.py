@@ -36,11 +36,8 @@ def _pct0(v):
 # --------------------------------------------------------------------------- groups
 def drill_posture():
     """The README's main job: every hole's predicted deflection and branch."""
-    from stiffpose import problem as pb
-    doc = pb.load_problem(data_root() / "problems/drill_posture.toml")
-    scene, holes, opts = pb.load_posture_problem(doc)
     out = {}
-    for r in sp.plan_postures(scene, holes, **opts):
+    for r in sp.solve(data_root() / "problems/drill_posture.toml").results:
         out[f"{r.hole.name} deflection"] = (r.objective, 1e-6, "docs/posture.md", f"{r.objective * 1e6:.2f}")
         out[f"{r.hole.name} branch"] = (r.branch_name, None, "docs/posture.md", r.branch_name)
     return out

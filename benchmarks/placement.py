@@ -31,7 +31,7 @@ def main():
     ap.add_argument("--random", type=int, default=200)
     ap.add_argument("--plot", default=None)
     a = ap.parse_args()
-    p = sp.load_problem(PROBLEM)
+    p = sp.load_problem(PROBLEM).spec
     t = time.perf_counter()
     r = sp.place_worktable(p)
     t_full = time.perf_counter() - t
@@ -41,7 +41,7 @@ def main():
     nv = r.naive["objective_m"]
     print(f"  naive placement: {nv * 1e6:.2f} µm  → {100 * (1 - r.objective / nv):.1f} % less")
     if a.plot:
-        from stiffpose.plots import plot_placement
+        from stiffpose.output.plots import plot_placement
         plot_placement(p, r, a.plot, title="worktable placement (problems/worktable_placement.toml)")
     rng = np.random.default_rng(7)
     lo = np.array([p.x[0], p.y[0], p.yaw[0]])

@@ -181,7 +181,7 @@ def five_postures(robot, p):
 
 
 def best_at(cell, p, alpha, beta, F):
-    from stiffpose.dexterity import evaluate_directions
+    from stiffpose.analysis.zone import evaluate_directions
     q, feas, _, obj = evaluate_directions(cell.robot, p, np.array([alpha]), np.array([beta]), np.zeros(1),
                                           [0, 0, -F, 0, 0, 0], cell.singularity)
     q, feas, obj = q[0], feas[0], obj[0]

@@ -62,15 +62,19 @@ def test_bad_input_exit_codes(args, code, msg):
 
 def test_bad_problem_files(tmp_path):
     p = tmp_path / "p.toml"
-    p.write_text('kind = "kinematics"\n[[targets]]\nq = [0, 0, 0]\n')
+    p.write_text('kind = "kinematics"\nrobot = "fanuc_m10ia"\n[[targets]]\nq = [0, 0, 0]\n')
     res = run("solve", str(p))
     assert res.exit_code == 2 and "targets[0].q: expected 6 numbers" in " ".join(res.stderr.split())
+    p.write_text('kind = "kinematics"\n[[targets]]\nq = [0, 0, 0, 0, 0, 0]\n')
+    res = run("solve", str(p))
+    assert res.exit_code == 2 and "missing key 'robot'" in " ".join(res.stderr.split())
     p.write_text('kind = "kinematics"\n[[targets]\n')
     res = run("solve", str(p))
     assert res.exit_code == 2 and "TOML syntax error" in res.stderr and "line 2" in res.stderr
-    p.write_text('kind = "teleport"\n')
+    p.write_text('kind = "postur"\n')
     res = run("solve", str(p))
     assert res.exit_code == 2 and "kind: expected one of" in " ".join(res.stderr.split())
+    assert "did you mean 'posture'" in res.stderr
 
 
 def test_out_dir_written_atomically(tmp_path):

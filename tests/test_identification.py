@@ -6,7 +6,6 @@ from typer.testing import CliRunner
 
 import stiffpose as sp
 from stiffpose.cli import app
-from stiffpose.problems import legacy as pb
 from conftest import ROOT
 
 K_TRUE = np.array([13.212, 6.490, 6.436, 0.018, 0.039, 0.0300]) * 1e6
@@ -51,15 +50,15 @@ def test_noisy_well_posed_quality(robot, rig):
 
 
 def test_thesis_rig(robot):
-    doc = pb.load_problem(ROOT / "problems/identification_thesis.toml")
+    prob = sp.load_problem(ROOT / "problems/identification_thesis.toml")
     q = sp.thesis_postures(robot)
-    m = sp.simulate_measurements(robot, q, doc["wrench"], k_true=K_TRUE, noise="thesis", rng=1)
+    m = sp.simulate_measurements(robot, q, prob.wrench, k_true=K_TRUE, noise="thesis", rng=1)
     res = {k: sp.identify(m, robot, k) for k in ("mp", "bounded", "ridge")}
     assert np.any(~np.isfinite(res["mp"].stiffness) | (res["mp"].stiffness <= 0))
     for k in ("bounded", "ridge"):
         assert np.all(np.isfinite(res[k].stiffness) & (res[k].stiffness > 0))
     # joint 6 has a zero column under purely axial loads
-    A = sp.identification.observation_matrix(robot, q, m.wrench * 0 + doc["wrench"])
+    A = sp.identification.observation_matrix(robot, q, m.wrench * 0 + prob.wrench)
     assert np.abs(A[..., 5]).max() < 1e-12
     assert not res["bounded"].identifiable[5]
     # ridge never worse than its prior
@@ -82,7 +81,7 @@ def test_csv_round_trip_and_units(tmp_path, robot, rig):
 
 
 @pytest.mark.parametrize("body, msg", [
-    ("q1,q2,q3,q4,q5,q6,fx,fy,fz,mx,my,dx,dy,dz\n", "missing column(s) mz"),
+    ("q1,q2,q3,q4,q5,q6,fx,fy,fz,mx,my,dx,dy,dz\n", "missing column 'mz'"),
     ("q1,q2,q3,q4,q5,q6,fx,fy,fz,mx,my,mz,dx,dy,dz\n0,0,0,0,0,0,0,0,x,0,0,0,0,0,0\n", "row 2, column fz: expected a number"),
     ("q1,q2,q3,q4,q5,q6,fx,fy,fz,mx,my,mz,dx,dy,dz\n0,0,0,0,0,0,0,0,nan,0,0,0,0,0,0\n", "row 2, column fz: expected a finite"),
     ("q1,q2,q3,q4,q5,q6,fx,fy,fz,mx,my,mz,dx,dy,dz\n", "no data rows"),

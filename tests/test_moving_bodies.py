@@ -28,7 +28,7 @@ def test_scene_checks_link_1_against_obstacles():
 def test_a_posture_with_link_1_in_the_table_is_rejected():
     # table centre 0.56 m in front of J1: at q1 = -0.52 link_1 (0.26 m from the axis, below the
     # 0.55 m top) is inside the table; the rest of the arm is above it
-    p = sp.load_problem(PLACEMENT)
+    p = sp.load_problem(PLACEMENT).spec
     pose = [0.56, 0.0, 0.0]
     q = np.array([-0.52, 0.0, 0.0, 0.0, 0.0, 0.0])
     d = oracle.body_obstacle_distances(q, OPEN, [_table_box(p, pose)])
@@ -42,7 +42,7 @@ def test_a_posture_with_link_1_in_the_table_is_rejected():
 
 @pytest.mark.parametrize("pose", [[0.56, 0.0, 0.0], [0.62, -0.1, 0.2], [0.75, 0.2, -0.3]])
 def test_placement_postures_keep_every_body_clear(pose):
-    p = sp.load_problem(PLACEMENT)
+    p = sp.load_problem(PLACEMENT).spec
     obj, res, why = PL.evaluate_placement(p, np.array(pose))
     box = _table_box(p, pose)
     for r in res:

@@ -46,7 +46,7 @@ map_steps = 3
 def small(tmp_path_factory):
     p = tmp_path_factory.mktemp("pl") / "small.toml"
     p.write_text(SMALL)
-    return sp.load_problem(p)
+    return sp.load_problem(p).spec
 
 
 @pytest.fixture(scope="module")
@@ -100,12 +100,12 @@ def test_infeasible_search_box(tmp_path):
 
 
 @pytest.mark.parametrize("edit, msg", [
-    (lambda s: s.replace("[worktable]\nsize = [0.6, 0.8, 0.55]", ""), "missing table [worktable]"),
+    (lambda s: s.replace("[worktable]\nsize = [0.6, 0.8, 0.55]", ""), "missing key 'worktable'"),
     (lambda s: s.replace("size = [0.6, 0.8, 0.55]", "size = [0.6, -0.8, 0.55]"), "worktable.size: expected 3 positive"),
     (lambda s: s.replace("x = [0.5, 1.0]", "x = [1.0, 0.5]"), "search.x: expected [low, high]"),
     (lambda s: s.replace("samples = 8", "samples = 8\nobjective = \"median\""), "search.objective"),
     (lambda s: s.replace("axis = [0.0, 0.0, -1.0]", "axis = [0.0, 0.0, 0.0]", 1), "holes[0]: hole 'hole 1': axis"),
-    (lambda s: s.replace("thrust = 300.0", "thrust = -1.0", 1), "thrust: expected a force"),
+    (lambda s: s.replace("thrust = 300.0", "thrust = -1.0", 1), "holes[0].thrust: expected a number ≥ 0"),
     (lambda s: s.replace("samples = 8", "samples = 2.5"), "search.samples: expected an integer"),
     (lambda s: s.replace(f'scenario = "{OPEN}"', 'scenario = "nope.toml"'), "nope.toml: file not found"),
 ])

@@ -151,12 +151,12 @@ def _cell_text():
 @pytest.mark.parametrize("edit, msg", [
     (lambda s: s.replace("[robot]", "[robot"), "TOML syntax error"),
     (lambda s: s.replace('name = "fanuc_m10ia"', 'name = "kuka_kr6"'), "robot.name: robot: unknown robot 'kuka_kr6'"),
-    (lambda s: s.replace("tcp_xyz = [0.0, 0.0, 0.22]", 'tcp_xyz = "up"'), "tool.tcp_xyz: expected a list of 3 numbers"),
+    (lambda s: s.replace("tcp_xyz = [0.0, 0.0, 0.22]", 'tcp_xyz = "up"'), "tool.tcp_xyz: expected a list of numbers"),
     (lambda s: s.replace("size = [0.8, 1.0, 0.55]", "size = [0.8, 1.0]"), "obstacles[0].size: expected 3 numbers"),
-    (lambda s: s.replace("size = [0.8, 1.0, 0.55]", "size = [0.8, nan, 0.55]"), "obstacles[0].size[1]: expected a finite number"),
+    (lambda s: s.replace("size = [0.8, 1.0, 0.55]", "size = [0.8, nan, 0.55]"), "obstacles[0].size: expected finite numbers"),
     (lambda s: s.replace("size = [0.8, 1.0, 0.55]", "size = [0.8, -1.0, 0.55]"), "expected 3 positive sizes"),
     (lambda s: s.replace("clearance = 0.01", "clearance = -0.01"), "limits.clearance: expected a number ≥ 0"),
-    (lambda s: s.replace("clearance = 0.01", "clearence = 0.01"), "unknown field 'clearence'"),
+    (lambda s: s.replace("clearance = 0.01", "clearence = 0.01"), "limits: unknown key 'clearence' .did you mean 'clearance'"),
     (lambda s: s + '\n[[obstacles]]\nname = "x"\nmesh = "nope.stl"\n', "mesh file"),
 ])
 def test_bad_cell_files(tmp_path, edit, msg):
@@ -205,6 +205,11 @@ def test_hole_csv(tmp_path):
         sp.planning.holes.read_holes(p)
     p.write_text("x,y,z,nx,ny,nz\n0.95,-0.15,0.5,0,0,0\n")
     with pytest.raises(ValueError, match="row 2: hole 'row 2': axis: expected a non-zero"):
+        sp.planning.holes.read_holes(p, {"thrust": 250.0})
+    with pytest.raises(ValueError, match="row 2: no thrust"):
+        sp.planning.holes.read_holes(p)
+    p.write_text("x,y,z,thurst\n0.95,-0.15,0.5,250\n")
+    with pytest.raises(ValueError, match="unknown column 'thurst' \\(did you mean 'thrust'\\?\\)"):
         sp.planning.holes.read_holes(p)
 
 

@@ -3,15 +3,13 @@
 import numpy as np
 
 import stiffpose as sp
-from stiffpose.problems import legacy as pb
 from conftest import ROOT
 
 
 def test_ik_demo_problem():
-    doc = pb.load_problem(ROOT / "problems/ik_demo.toml")
-    res = pb.solve_kinematics(doc)
-    assert res["status"] == "ok"
-    for t in res["targets"]:
+    res = sp.solve(ROOT / "problems/ik_demo.toml")
+    assert res.status is sp.Status.OPTIMAL
+    for t in res.targets:
         assert t["count"] > 0
         assert t["max_position_error_m"] < 1e-9 and t["max_rotation_error_rad"] < 1e-9
 
@@ -21,7 +19,8 @@ def test_identification_problem_runs_and_states_its_outcome():
     from typer.testing import CliRunner
     from stiffpose.cli import app
     res = CliRunner().invoke(app, ["solve", str(ROOT / "problems/identification_thesis.toml"), "--json"])
-    assert res.exit_code == 0, res.stderr
+    # the dissertation's rig identifies no joint: an answer without an identified stiffness is infeasible
+    assert res.exit_code == 1 and "no joint is identifiable" in res.stderr, res.stderr
     d = json.loads(res.stdout)
     by = {r["method"]: r for r in d["results"]}
     k_mp = np.array([np.inf if v is None else v for v in by["mp"]["stiffness"]])
@@ -35,25 +34,22 @@ def test_identification_problem_runs_and_states_its_outcome():
 
 
 def test_zone_problem_states_its_outcome():
-    doc = pb.load_problem(ROOT / "problems/zone_thesis_points.toml")
-    res = pb.solve_zone(doc)
-    for z in res["zones"]:
+    res = sp.solve(ROOT / "problems/zone_thesis_points.toml")
+    for z in res.zones:
         assert z.fraction >= 0.996
         assert z.to_dict()["thesis"]["fraction"] <= 0.26       # by solid angle
         assert z.reachable[z.thesis.mask].all()
 
 
 def test_workspace_problem_states_its_outcome():
-    doc = pb.load_problem(ROOT / "problems/workspace.toml")
-    c = pb.solve_workspace(doc)["cloud"]
+    c = sp.solve(ROOT / "problems/workspace.toml").cloud
     assert 0.25 < c.singular.mean() < 0.4
     j2 = np.stack([0.15 * np.cos(c.q[:, 0]), 0.15 * np.sin(c.q[:, 0]), np.full(len(c.q), 0.45)], 1)
     assert np.linalg.norm(c.points - j2, axis=1).max() <= 1.42 + 0.1
 
 
 def test_drill_posture_problem_states_its_outcome():
-    scene, holes, opts = pb.load_posture_problem(pb.load_problem(ROOT / "problems/drill_posture.toml"))
-    rs = sp.plan_postures(scene, holes, **opts)
+    rs = sp.solve(ROOT / "problems/drill_posture.toml").results
     assert len(rs) == 12 and all(r.status == "optimal" for r in rs)
     for r in rs:
         assert r.clearance >= 0.01

@@ -78,11 +78,11 @@ def _write(tmp_path, text):
 
 
 @pytest.mark.parametrize("edit, msg", [
-    (lambda s: s.replace("[limits]", "[limitz]"), "missing field 'limits'"),
+    (lambda s: s.replace("[limits]", "[limitz]"), "unknown key 'limitz' \\(did you mean 'limits'\\?\\)"),
     (lambda s: s.replace("lower = [-3.14,", "lower = ["), "limits.lower: expected 6 numbers"),
     (lambda s: s.replace('values = [13.980', 'values = [-13.980'), "strictly positive"),
     (lambda s: s.replace("sign = -1 }", "sign = 2 }", 1), "sign: expected 1 or -1"),
-    (lambda s: s.replace("c2 = 0.60", "c2 = 0.61"), "opw: parameters do not reproduce"),
+    (lambda s: s.replace("c2 = 0.60", "c2 = 0.61"), "\\[opw\\] and \\[chain\\] disagree: parameters do not reproduce"),
     (lambda s: s.replace("[chain]", "[chain"), "TOML syntax error"),
     (lambda s: s.replace('file = "meshes/link_6.stl"', 'file = "meshes/nope.stl"'), "not found"),
 ])

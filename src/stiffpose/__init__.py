@@ -19,9 +19,10 @@ from stiffpose.analysis.zone import ZoneResult, dexterous_zone, thesis_zone
 from stiffpose.analysis.workspace import CapabilityMap, WorkspaceCloud, capability_map, workspace_cloud
 from stiffpose.scenario import Scenario, load_scenario
 from stiffpose.planning.posture import Hole, PostureResult, plan_posture, plan_postures
-from stiffpose.planning import holes as _holes  # noqa: F401  (sp.planning.holes.read_holes)
 from stiffpose.planning.holes import read_holes
-from stiffpose.planning.placement import PlacementProblem, PlacementResult, load_problem, place_worktable
+from stiffpose.planning.placement import PlacementProblem, PlacementResult, place_worktable
+from stiffpose.problems import Problem, Result, load_problem, solve
+from stiffpose.status import Status
 from stiffpose.analysis.singularity import SingularityLimits, SingularityMargins, singularity_margins
 
 __version__ = "0.1.0"
@@ -36,4 +37,5 @@ __all__ = [
     "CapabilityMap", "WorkspaceCloud", "capability_map", "workspace_cloud",
     "Scenario", "load_scenario", "Hole", "PostureResult", "plan_posture", "plan_postures", "read_holes",
     "PlacementProblem", "PlacementResult", "load_problem", "place_worktable",
+    "Problem", "Result", "Status", "solve",
 ]

@@ -37,10 +37,10 @@ import numpy as np
 
 from stiffpose.errors import InputError
 from stiffpose.frames import xyz_rpy_to_transform
-from stiffpose.robot import Robot, data_root, load_robot  # noqa: F401  (data_root: docstring example)
+from stiffpose.robot import Robot, load_robot
 from stiffpose.analysis.singularity import SingularityLimits
+from stiffpose.io import schema
 from stiffpose.io.tomlfile import read_toml, resolve
-from stiffpose.io.units import factor
 
 #: serialises the first build of a cell's collision scene (the scene itself is immutable)
 _BUILD = threading.Lock()
@@ -101,56 +101,35 @@ class Scenario:
         return cs
 
 
-def _num(v, where: str, positive: bool = False, nonneg: bool = False) -> float:
-    if not isinstance(v, (int, float)) or isinstance(v, bool) or not np.isfinite(v):
-        raise InputError(f"{where}: expected a finite number, got {v!r}")
-    if positive and v <= 0:
-        raise InputError(f"{where}: expected a positive number, got {v!r}")
-    if nonneg and v < 0:
-        raise InputError(f"{where}: expected a number ≥ 0, got {v!r}")
-    return float(v)
+TOP_KEYS = ("name", "description", "robot", "tool", "obstacles", "limits", "length_unit", "angle_unit")
+ROBOT_KEYS = ("name", "base_xyz", "base_rpy")
+TOOL_KEYS = ("tcp_xyz", "tcp_rpy", "boxes", "mesh", "mesh_xyz", "mesh_rpy")
+GEOMETRY_KEYS = ("name", "size", "mesh", "xyz", "rpy")
+LIMIT_KEYS = ("clearance", "wrist_deg", "shoulder_m", "elbow_deg", "inv_condition")
+#: the largest obstacle size / distance accepted [m] (beyond, FCL's arithmetic overflows)
+MAX_EXTENT = 1e3
 
 
-def _vec3(d: dict, key: str, where: str, default=None, positive: bool = False) -> np.ndarray:
-    if key not in d:
-        if default is None:
-            raise InputError(f"{where}: missing field '{key}' (3 numbers)")
-        return np.asarray(default, float)
-    v = d[key]
-    if not isinstance(v, list):
-        raise InputError(f"{where}.{key}: expected a list of 3 numbers, got {v!r}")
-    if len(v) != 3:
-        raise InputError(f"{where}.{key}: expected 3 numbers, got {len(v)}")
-    out = np.array([_num(x, f"{where}.{key}[{i}]") for i, x in enumerate(v)])
-    if positive and np.any(out <= 0):
-        raise InputError(f"{where}.{key}: expected 3 positive sizes, got {v!r}")
-    return out
-
-
-def _table(d: dict, key: str, where: str) -> dict:
-    v = d.get(key, {})
-    if not isinstance(v, dict):
-        raise InputError(f"{where}: [{key}] must be a table, got {v!r}")
+def _vec3(d: dict, key: str, where: str, lu: float, default=None) -> np.ndarray:
+    v = schema.numbers(d, key, where, 3, schema.REQUIRED if default is None else default) * lu
+    if np.abs(v).max(initial=0.0) > MAX_EXTENT:
+        raise InputError(f"{where}.{key}: {v.tolist()} m is beyond {MAX_EXTENT:g} m; not a cell")
     return v
 
 
-_KNOWN = frozenset({"robot", "tool", "obstacles", "limits", "length_unit", "angle_unit", "name", "description"})
-
-
 def _geometry(g: dict, where: str, path: Path, lu: float, au: float) -> Geometry:
-    if not isinstance(g, dict):
-        raise InputError(f"{where}: expected a table")
-    T = xyz_rpy_to_transform(_vec3(g, "xyz", where, [0, 0, 0]) * lu, _vec3(g, "rpy", where, [0, 0, 0]) * au)
-    name = str(g.get("name", where.rsplit(": ", 1)[-1]))
+    schema.fields(g, where, (), GEOMETRY_KEYS)
+    T = xyz_rpy_to_transform(_vec3(g, "xyz", where, lu, [0, 0, 0]), _vec3(g, "rpy", where, au, [0, 0, 0]))
+    name = schema.string(g, "name", where, where.rsplit(": ", 1)[-1])
     if "size" in g and "mesh" in g:
         raise InputError(f"{where}: give size (a box) or mesh, not both")
     if "size" in g:
-        return Geometry(name, T, size=_vec3(g, "size", where, positive=True) * lu)
+        size = _vec3(g, "size", where, lu)
+        if np.any(size <= 0):
+            raise InputError(f"{where}.size: expected 3 positive sizes, got {(size / lu).tolist()}")
+        return Geometry(name, T, size=size)
     if "mesh" in g:
-        m = g["mesh"]
-        if not isinstance(m, str):
-            raise InputError(f"{where}.mesh: expected a file name, got {m!r}")
-        mp = resolve(path, m)
+        mp = resolve(path, schema.string(g, "mesh", where), f"{where}.mesh")
         if not mp.is_file():
             raise InputError(f"{where}.mesh: mesh file {mp} not found")
         return Geometry(name, T, mesh=mp)
@@ -158,73 +137,56 @@ def _geometry(g: dict, where: str, path: Path, lu: float, au: float) -> Geometry
 
 
 def load_scenario(path) -> Scenario:
-    """Load and validate a cell file.
+    """Load and validate a cell file; unknown keys, a missing robot or a missing file are errors.
 
     Examples
     --------
-    >>> s = load_scenario(data_root() / "scenarios/cells/m10ia_drilling_cell.toml")
+    >>> s = load_scenario(sp.data_root() / "scenarios/cells/m10ia_drilling_cell.toml")
     >>> s.robot.name, len(s.obstacles) > 0
     ('fanuc_m10ia', True)
     """
     p = Path(path)
     doc = read_toml(p)
     where = str(p)
-    unknown = set(doc) - _KNOWN
-    if unknown:
-        raise InputError(f"{where}: unknown section(s) {sorted(unknown)}; expected {sorted(_KNOWN)}")
-    lu = factor(doc.get("length_unit", "m"), f"{where}: length_unit")
-    au = factor(doc.get("angle_unit", "rad"), f"{where}: angle_unit")
-    rb = _table(doc, "robot", where)
-    name = rb.get("name", "fanuc_m10ia")
-    if not isinstance(name, str):
-        raise InputError(f"{where}: robot.name: expected a bundled name or a path, got {name!r}")
-    if name.endswith((".toml", ".urdf")):
-        name = str(resolve(p, name))
+    schema.fields(doc, where, ("robot",), TOP_KEYS)
+    lu = schema.unit(doc, "length_unit", where, "length", "m")
+    au = schema.unit(doc, "angle_unit", where, "angle", "rad")
+    rw = f"{where}: robot"
+    rb = schema.fields(schema.table(doc, "robot", where, required=True), rw, ("name",), ROBOT_KEYS[1:])
+    name = schema.string(rb, "name", rw)
+    if name.endswith((".toml", ".urdf")) or "/" in name:
+        name = str(resolve(p, name, f"{rw}.name"))
     try:
         robot = load_robot(name)
     except InputError as exc:
-        raise InputError(f"{where}: robot.name: {exc}") from None
-    base = xyz_rpy_to_transform(_vec3(rb, "base_xyz", f"{where}: robot", [0, 0, 0]) * lu,
-                                _vec3(rb, "base_rpy", f"{where}: robot", [0, 0, 0]) * au)
-    tl = _table(doc, "tool", where)
+        raise InputError(f"{rw}.name: {exc}") from None
+    base = xyz_rpy_to_transform(_vec3(rb, "base_xyz", rw, lu, [0, 0, 0]), _vec3(rb, "base_rpy", rw, au, [0, 0, 0]))
     tw = f"{where}: tool"
-    tcp = xyz_rpy_to_transform(_vec3(tl, "tcp_xyz", tw, [0, 0, 0]) * lu, _vec3(tl, "tcp_rpy", tw, [0, 0, 0]) * au)
+    tl = schema.fields(schema.table(doc, "tool", where), tw, (), TOOL_KEYS)
+    tcp = xyz_rpy_to_transform(_vec3(tl, "tcp_xyz", tw, lu, [0, 0, 0]), _vec3(tl, "tcp_rpy", tw, au, [0, 0, 0]))
     robot = robot.with_base(base).with_tool(tcp)
-    tool = []
-    boxes = tl.get("boxes", [])
-    if not isinstance(boxes, list):
-        raise InputError(f"{tw}.boxes: expected an array of tables [[tool.boxes]]")
-    for i, b in enumerate(boxes):
-        tool.append(_geometry(b, f"{tw}.boxes[{i}]", p, lu, au))
+    tool = [_geometry(b, f"{tw}.boxes[{i}]", p, lu, au) for i, b in enumerate(schema.tables(tl, "boxes", tw))]
     if "mesh" in tl:
         tool.append(_geometry({"mesh": tl["mesh"], "xyz": tl.get("mesh_xyz", [0, 0, 0]),
                                "rpy": tl.get("mesh_rpy", [0, 0, 0]), "name": "tool mesh"}, tw, p, lu, au))
-    obs = []
-    ol = doc.get("obstacles", [])
-    if not isinstance(ol, list):
-        raise InputError(f"{where}: obstacles: expected an array of tables [[obstacles]]")
-    for i, o in enumerate(ol):
-        g = _geometry(o, f"{where}: obstacles[{i}]", p, lu, au)
-        obs.append(g)
-    lim = _table(doc, "limits", where)
+    elif "mesh_xyz" in tl or "mesh_rpy" in tl:
+        raise InputError(f"{tw}: mesh_xyz / mesh_rpy place a tool mesh; give mesh = \"file.stl\" too")
+    obs = [_geometry(o, f"{where}: obstacles[{i}]", p, lu, au) for i, o in enumerate(schema.tables(doc, "obstacles", where))]
     lw = f"{where}: limits"
-    for k in lim:
-        if k not in ("clearance", "wrist_deg", "shoulder_m", "elbow_deg", "inv_condition"):
-            raise InputError(f"{lw}: unknown field '{k}'; expected clearance, wrist_deg, shoulder_m, elbow_deg, "
-                             f"inv_condition")
-    clearance = _num(lim.get("clearance", 0.01), f"{lw}.clearance", nonneg=True)
-    sl = SingularityLimits(wrist_deg=_num(lim.get("wrist_deg", 10.0), f"{lw}.wrist_deg", nonneg=True),
-                           shoulder_m=_num(lim.get("shoulder_m", 0.10), f"{lw}.shoulder_m", nonneg=True),
-                           elbow_deg=_num(lim.get("elbow_deg", 5.0), f"{lw}.elbow_deg", nonneg=True),
-                           inv_condition=_num(lim.get("inv_condition", 0.01), f"{lw}.inv_condition", nonneg=True))
-    return Scenario(robot, tuple(tool), tuple(obs), clearance, sl, where, str(doc.get("name", p.stem)))
+    lim = schema.fields(schema.table(doc, "limits", where), lw, (), LIMIT_KEYS)
+    clearance = schema.number(lim, "clearance", lw, 0.01, nonneg=True, hi=1.0)
+    sl = SingularityLimits(wrist_deg=schema.number(lim, "wrist_deg", lw, 10.0, nonneg=True, hi=90.0),
+                           shoulder_m=schema.number(lim, "shoulder_m", lw, 0.10, nonneg=True, hi=10.0),
+                           elbow_deg=schema.number(lim, "elbow_deg", lw, 5.0, nonneg=True, hi=90.0),
+                           inv_condition=schema.number(lim, "inv_condition", lw, 0.01, nonneg=True, hi=1.0))
+    return Scenario(robot, tuple(tool), tuple(obs), clearance, sl, where, schema.string(doc, "name", where, p.stem))
 
 
 def thesis_scene(robot: Robot) -> Scenario:
     """The dissertation's rig as a cell: the bare flange, no tool geometry, and the floor
     (z = 0) as the only obstacle — contact with it is a collision.
 
-    >>> s = thesis_scene(load_robot("fanuc_m10ia"))
+    >>> s = thesis_scene(sp.load_robot("fanuc_m10ia"))
     >>> [g.name for g in s.obstacles], s.clearance
     (['floor'], 0.0)
     """

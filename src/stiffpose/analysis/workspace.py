@@ -10,6 +10,10 @@ import numpy as np
 from stiffpose.errors import InputError
 from stiffpose.analysis.singularity import SingularityLimits, arm_measures, margins_ok, within_margins
 
+#: the most samples one cloud holds, and the memory each needs with its temporaries [bytes]
+MAX_SAMPLES = 5_000_000
+BYTES_PER_SAMPLE = 400
+
 
 def thesis_grid() -> np.ndarray:
     """The dissertation's 125 test points, cylindrical about J1, ``(125, 3)`` [m].
@@ -59,6 +63,9 @@ def joint_samples(robot, samples: int = 100_000, method: str = "random", rng=Non
     lo, hi = robot.lower, robot.upper
     if samples < 1:
         raise InputError(f"samples: expected ≥ 1, got {samples}")
+    if samples > MAX_SAMPLES:
+        raise InputError(f"samples: {samples:,} would need about {samples * BYTES_PER_SAMPLE / 2 ** 30:.1f} GiB; "
+                         f"at most {MAX_SAMPLES:,} per cloud")
     if method == "random":
         return np.random.default_rng(rng).uniform(lo, hi, (int(samples), robot.n))
     if method == "grid":

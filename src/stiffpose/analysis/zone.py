@@ -20,6 +20,9 @@ from stiffpose.errors import InputError
 from stiffpose.frames import abg_to_matrix, transform
 from stiffpose.analysis.objectives import OBJECTIVES, gamma_samples, on_axis_tool, predicted_objective, tool_wrench
 from stiffpose.analysis.singularity import SingularityLimits, within_margins
+#: the most (α, β) grid cells one zone evaluates (a 0.5° grid); finer grids are refused up front
+MAX_CELLS = 260_000
+
 
 @dataclass(frozen=True, eq=False)
 class ThesisZone:
@@ -253,6 +256,9 @@ def dexterous_zone(robot, point, step_deg: float = 5.0, wrench=None, limits=None
         raise InputError(f"point: expected 3 numbers, got shape {p.shape}")
     if not (0 < step_deg <= 90):
         raise InputError(f"step_deg: expected a step in (0, 90] degrees, got {step_deg}")
+    if (180.0 / step_deg) * (360.0 / step_deg) > MAX_CELLS:
+        raise InputError(f"step_deg: {step_deg:g}° makes {(180 / step_deg) * (360 / step_deg):.3g} directions; at most "
+                         f"{MAX_CELLS:g} (a step ≥ {np.sqrt(180 * 360 / MAX_CELLS):.2f}°)")
     if wrench is not None:
         wrench = check_array(wrench, "wrench", (6,))
     if objective not in OBJECTIVES:

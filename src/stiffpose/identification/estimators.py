@@ -24,11 +24,14 @@ import numpy as np
 
 from stiffpose.checks import check_positive
 from stiffpose.errors import InputError, SolverError
+from stiffpose.status import Status
 from stiffpose.identification.io import Measurements
 from stiffpose.identification.model import observation_matrix
 from stiffpose.threadlocal import per_thread
 
 METHODS = ("mp", "wls", "bounded", "ridge")
+#: the QP solvers of bounded / ridge, in order of preference (cvxpy names)
+QP_SOLVERS = ("CLARABEL", "OSQP")
 #: σ assumed when measurements carry none: 0.1 mm and 1 mrad
 DEFAULT_SIGMA = (1e-4, 1e-3)
 Z95 = 1.959963984540054
@@ -68,13 +71,13 @@ class IdentificationResult:
     residual_rms_m: float
     method: str
     solver: str
-    status: str
+    status: Status
     lam: float | None = None
     notes: tuple = field(default=())
     rank: int = -1
 
     def to_dict(self) -> dict:
-        return {"method": self.method, "solver": self.solver, "status": self.status,
+        return {"method": self.method, "solver": self.solver, "status": self.status.value,
                 "stiffness": self.stiffness, "ci": self.ci, "identifiable": self.identifiable,
                 "condition_number": self.condition_number, "residual_rms": self.residual_rms,
                 "residual_rms_m": self.residual_rms_m, "lambda": self.lam, "rank": self.rank,
@@ -175,7 +178,7 @@ def _solve_qp(Bt, ct, lam, lo, hi):
     lp.value = lam / scale ** 2
     lop.value, hip.value = lo, hi
     notes = []
-    for solver, opts in ((cp.CLARABEL, {}), (cp.OSQP, {"eps_abs": 1e-10, "eps_rel": 1e-10,
+    for solver, opts in ((QP_SOLVERS[0], {}), (QP_SOLVERS[1], {"eps_abs": 1e-10, "eps_rel": 1e-10,
                                                        "max_iter": 200000, "polishing": True})):
         try:
             prob.solve(solver=solver, **opts)
@@ -223,15 +226,15 @@ def _k_interval(x, var, z95=Z95):
 
 def identify(meas: Measurements, robot, method: str = "bounded", prior=None,
              bounds=(1e-3, 1e3), lam: float | None = None, bootstrap: int = 0,
-             rng=None) -> IdentificationResult:
-    """Identify joint stiffness from measurements.
+             rng=None) -> IdentificationResult | tuple:
+    """Identify joint stiffness from measurements (``method="all"``: a tuple, one result per method).
 
     Parameters
     ----------
     meas : Measurements
     robot : Robot
         Kinematics (and, by default, the prior stiffness).
-    method : "mp" | "wls" | "bounded" | "ridge"
+    method : "mp" | "wls" | "bounded" | "ridge" | "all"
     prior : (n,) [N·m/rad], default ``robot.stiffness``
         Column scaling for wls / bounded, and the ridge's target.
     bounds : (lo, hi)
@@ -256,8 +259,10 @@ def identify(meas: Measurements, robot, method: str = "bounded", prior=None,
     >>> bool(np.allclose(res.stiffness, r.stiffness, rtol=1e-6))
     True
     """
+    if method == "all":
+        return tuple(identify(meas, robot, m, prior, bounds, lam, bootstrap, rng) for m in METHODS)
     if method not in METHODS:
-        raise InputError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
+        raise InputError(f"method: expected one of {', '.join(METHODS)} or all, got {method!r}")
     if meas.q.shape[1] != robot.n:
         raise InputError(f"measurements: q has {meas.q.shape[1]} joints, robot {robot.name!r} has {robot.n}")
     kp = robot.require_stiffness() if prior is None else check_positive(prior, "prior", (robot.n,))
@@ -336,8 +341,8 @@ def identify(meas: Measurements, robot, method: str = "bounded", prior=None,
         notes += nts
         if ident.size:
             zvar[ident] = _svd_cov(Bt[:, ident], lam=min(lam_used, 1e12))[0] * s2
-    if any("failed" in t or "returned" in t for t in notes):
-        status_extra = "fallback"
+    if method in ("bounded", "ridge") and solver != QP_SOLVERS[0].lower():
+        status_extra = Status.FALLBACK          # the preferred solver failed; notes say how
     x = z * xp
     var = zvar * xp ** 2
     with np.errstate(divide="ignore"):
@@ -362,6 +367,6 @@ def identify(meas: Measurements, robot, method: str = "bounded", prior=None,
         notes.append("unidentifiable joints: " + ", ".join(
             robot.joint_names[j] for j in np.flatnonzero(~identifiable)))
     cond = _svd_cov(Bt)[1]
-    status = status_extra or ("optimal" if identifiable.all() else "ill-posed")
+    status = status_extra or (Status.OPTIMAL if identifiable.all() else Status.ILL_POSED)
     return IdentificationResult(k, ci, identifiable, cond, res_rms, res_m, method, solver, status,
                                 lam_used, tuple(notes), rank=rank)

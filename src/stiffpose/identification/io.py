@@ -70,6 +70,41 @@ class Measurements:
         return self.deflection.shape[1]
 
 
+def measurement_columns(n: int) -> dict:
+    """Every column a measurement CSV may have, with its dimension."""
+    d = {f"q{i + 1}": "angle" for i in range(n)}
+    d.update({c: "force" for c in WRENCH[:3]})
+    d.update({c: "torque" for c in WRENCH[3:]})
+    d.update({c: "length" for c in TRANS})
+    d.update({c: "angle" for c in ROT})
+    d.update({f"sigma_{c}": ("length" if c in TRANS else "angle") for c in TRANS + ROT})
+    return d
+
+
+def read_postures(path, n: int = 6):
+    """Postures ``q (m, n) [rad]`` and, if the file has fx … mz, per-row loads ``(m, 6) [N, N·m]`` (else None).
+
+    >>> import tempfile, os
+    >>> p = os.path.join(tempfile.mkdtemp(), "q.csv")
+    >>> _ = open(p, "w").write("q1[deg],q2,q3,q4,q5,q6\\n90,0,0,0,0,0\\n")
+    >>> q, w = read_postures(p)
+    >>> round(float(q[0, 0]), 6), w
+    (1.570796, None)
+    """
+    dims = {k: v for k, v in measurement_columns(n).items() if k[0] in "qfm"}
+    p, cols, scale, body = read_table(path, dims, required=[f"q{i + 1}" for i in range(n)])
+    has_w = any(c in cols for c in WRENCH)
+    if has_w and not all(c in cols for c in WRENCH):
+        raise InputError(f"{p}: give all of {', '.join(WRENCH)} or none")
+    A = np.asarray([[number(p, i, c, v) for c, v in zip(cols, r)] for i, r in body]).reshape(-1, len(cols))
+    if not len(A):
+        raise InputError(f"{p}: no data rows")
+    A = A * np.asarray(scale)
+    col = {c: A[:, j] for j, c in enumerate(cols)}
+    q = np.column_stack([col[f"q{i + 1}"] for i in range(n)])
+    return q, (np.column_stack([col[c] for c in WRENCH]) if has_w else None)
+
+
 def read_measurements(path, n: int = 6) -> Measurements:
     """Read a measurement CSV; errors name the file, column and row.
 
@@ -82,23 +117,23 @@ def read_measurements(path, n: int = 6) -> Measurements:
     >>> read_measurements(p).deflection.tolist()
     [[0.0001, 0.0, -0.0012]]
     """
-    p, cols, scale, body = read_table(path)
-    need = [f"q{i + 1}" for i in range(n)] + list(WRENCH) + list(TRANS)
-    missing = [c for c in need if c not in cols]
-    if missing:
-        raise InputError(f"{p}: missing column(s) {', '.join(missing)}; expected "
-                         f"q1..q{n}, fx, fy, fz, mx, my, mz, dx, dy, dz[, rx, ry, rz]")
+    p, cols, scale, body = read_table(path, measurement_columns(n), required=[f"q{i + 1}" for i in range(n)]
+                                      + list(WRENCH) + list(TRANS))
     has_rot = all(c in cols for c in ROT)
     if any(c in cols for c in ROT) and not has_rot:
         raise InputError(f"{p}: give all of rx, ry, rz or none")
+    dnames = list(TRANS) + (list(ROT) if has_rot else [])
+    sig_cols = [c for c in cols if c.startswith("sigma_")]
+    if sig_cols and sorted(sig_cols) != sorted(f"sigma_{c}" for c in dnames):
+        raise InputError(f"{p}: sigma columns: give one for every measured component "
+                         f"({', '.join('sigma_' + c for c in dnames)}) or none; got {', '.join(sig_cols)}")
     data = [[number(p, i, c, v) for c, v in zip(cols, r)] for i, r in body]
     if not data:
         raise InputError(f"{p}: no data rows")
     A = np.asarray(data) * np.asarray(scale)
     col = {c: A[:, j] for j, c in enumerate(cols)}
-    dnames = list(TRANS) + (list(ROT) if has_rot else [])
     sig = None
-    if all(f"sigma_{c}" in col for c in dnames):
+    if sig_cols:
         sig = np.column_stack([col[f"sigma_{c}"] for c in dnames])
         if np.any(sig <= 0):
             bad = int(np.argwhere(sig <= 0)[0][0]) + 2

@@ -1,5 +1,10 @@
-"""CSV reading shared by the measurement and hole readers: headers with unit
-suffixes (``dx[mm]``), comment lines, errors naming the file, row and column."""
+"""CSV tables for the hole and measurement readers: a header row of ``name`` or ``name[unit]``
+columns, comment lines (``#``), and errors naming the file, row and column.
+
+Each reader declares its columns and their dimensions; an unknown or duplicated
+column, a unit of the wrong dimension (``q1[mm]``) or a unit on a column that has
+none is an error.
+"""
 
 from __future__ import annotations
 
@@ -10,22 +15,34 @@ from pathlib import Path
 
 import numpy as np
 
-from stiffpose.io.files import read_text_file
 from stiffpose.errors import InputError
+from stiffpose.io.files import read_text_file
+from stiffpose.io.schema import MAX_MAGNITUDE, columns
 from stiffpose.io.units import factor
 
 _HEAD = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_]*)\s*(?:\[\s*([^\]]+)\s*\])?\s*$")
 
 
-def read_table(path) -> tuple[Path, list[str], list[float], list[tuple[int, list[str]]]]:
+def read_table(path, dimensions: dict, required=()) -> tuple[Path, list[str], list[float], list[tuple[int, list[str]]]]:
     """``(path, columns, SI factors, [(row number, cells), …])`` of a CSV with a header row.
 
-    Column names are lower-cased; ``name[unit]`` gives the factor to SI.
+    ``dimensions`` maps each known column to its dimension (``"length"``, ``"angle"``,
+    ``"force"``, ``"torque"``) or ``None`` (text, no unit).  Column names are
+    lower-cased; ``name[unit]`` gives the factor to SI.
+
+    >>> import tempfile, os
+    >>> p = os.path.join(tempfile.mkdtemp(), "t.csv")
+    >>> _ = open(p, "w").write("x[mm],name\\n5,a\\n")
+    >>> read_table(p, {"x": "length", "name": None})[1:3]
+    (['x', 'name'], [0.001, 1.0])
     """
     p = Path(path)
     text = read_text_file(p, "CSV file")
-    rows = [(i, r) for i, r in enumerate(csv.reader(io.StringIO(text)), start=1)
-            if r and any(c.strip() for c in r) and not r[0].lstrip().startswith("#")]
+    try:
+        rows = [(i, r) for i, r in enumerate(csv.reader(io.StringIO(text)), start=1)
+                if r and any(c.strip() for c in r) and not r[0].lstrip().startswith("#")]
+    except csv.Error as exc:
+        raise InputError(f"{p}: not a CSV file: {exc}") from None
     if not rows:
         raise InputError(f"{p}: empty file, expected a header row")
     cols, scale = [], []
@@ -33,8 +50,16 @@ def read_table(path) -> tuple[Path, list[str], list[float], list[tuple[int, list
         m = _HEAD.match(h)
         if not m:
             raise InputError(f"{p}: header {h!r} is not a column name (like 'dx' or 'dx[mm]')")
-        cols.append(m.group(1).lower())
-        scale.append(1.0 if m.group(2) is None else factor(m.group(2), f"{p}: column {h!r}"))
+        c = m.group(1).lower()
+        cols.append(c)
+        dim = dimensions.get(c)
+        if m.group(2) is None:
+            scale.append(1.0)
+        elif c in dimensions and dim is None:
+            raise InputError(f"{p}: column {h!r}: this column takes no unit")
+        else:
+            scale.append(factor(m.group(2), f"{p}: column {h!r}", dim))
+    columns(cols, str(p), required, [c for c in dimensions if c not in required])
     body = rows[1:]
     for i, r in body:
         if len(r) != len(cols):
@@ -47,7 +72,8 @@ def number(p: Path, row: int, col: str, text: str) -> float:
     try:
         x = float(text)
     except ValueError:
-        raise InputError(f"{p}: row {row}, column {col}: expected a number, got {text!r}") from None
-    if not np.isfinite(x):
-        raise InputError(f"{p}: row {row}, column {col}: expected a finite number, got {text!r}")
+        raise InputError(f"{p}: row {row}, column {col}: expected a number, got {text[:40]!r}") from None
+    if not np.isfinite(x) or abs(x) > MAX_MAGNITUDE:
+        raise InputError(f"{p}: row {row}, column {col}: expected a finite number of magnitude "
+                         f"≤ {MAX_MAGNITUDE:g}, got {text[:40]!r}")
     return x

@@ -64,21 +64,37 @@ def write_atomic(path: Path, data: str | bytes) -> Path:
     return path
 
 
-def read_text_file(path, what: str = "file") -> str:
-    """The text of a file; a missing file or a folder is an :class:`InputError` naming it.
+#: the largest input text file read [bytes]; problem, cell, robot and CSV files are far smaller
+MAX_TEXT_BYTES = 64 * 2 ** 20
+
+
+def read_text_file(path, what: str = "file", max_bytes: int = MAX_TEXT_BYTES) -> str:
+    """The text of a regular file; a missing file, a folder, a FIFO or device, a file larger
+    than ``max_bytes``, an unreadable path or binary data is an :class:`InputError` naming it.
 
     >>> read_text_file("/nonexistent.toml")
     Traceback (most recent call last):
     ...
     stiffpose.errors.InputError: /nonexistent.toml: file not found
     """
-    from pathlib import Path
+    import stat
     p = Path(path)
     try:
-        return p.read_text()
+        st = p.stat()
+        if stat.S_ISDIR(st.st_mode):
+            raise InputError(f"{p}: is a directory, expected a {what}")
+        if not stat.S_ISREG(st.st_mode):
+            raise InputError(f"{p}: not a regular file (a pipe or device?), expected a {what}")
+        if st.st_size > max_bytes:
+            raise InputError(f"{p}: {st.st_size / 2 ** 20:.1f} MiB, larger than the {max_bytes / 2 ** 20:.0f} MiB "
+                             f"a {what} may have")
+        with open(p, "rb") as fh:
+            data = fh.read(max_bytes + 1)
     except FileNotFoundError:
         raise InputError(f"{p}: file not found") from None
-    except IsADirectoryError:
-        raise InputError(f"{p}: is a directory, expected a {what}") from None
+    except OSError as exc:
+        raise InputError(f"{p}: cannot read: {exc.strerror or exc}") from None
+    try:
+        return data.decode("utf-8")
     except UnicodeDecodeError:
-        raise InputError(f"{p}: not a text file, expected a {what}") from None
+        raise InputError(f"{p}: not a UTF-8 text file, expected a {what}") from None

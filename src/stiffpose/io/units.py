@@ -1,9 +1,20 @@
-"""Unit conversion at file boundaries (inside the code everything is SI).
+"""Units at file boundaries: every unit has a dimension, and a field asks for one.
 
->>> to_si(100.0, "mm")
+Inside the code everything is SI (m, rad, N, N·m, N·m/rad).  A unit is looked up
+exactly first (``"nm"`` is a nanometre, ``"Nm"`` a newton-metre), then
+case-insensitively if that is unambiguous; a unit of another dimension than the
+field's is an error, never a silent conversion.
+
+>>> to_si(100.0, "mm", dimension="length")
 0.1
->>> round(to_si(90.0, "deg"), 12)
+>>> round(to_si(90.0, "deg", dimension="angle"), 12)
 1.570796326795
+>>> factor("nm", "dx", "length")
+1e-09
+>>> factor("mm", "stiffness.unit", "stiffness")
+Traceback (most recent call last):
+...
+stiffpose.errors.InputError: stiffness.unit: 'mm' is a length unit, expected a stiffness unit (N*m/rad, kN*m/rad, MN*m/rad)
 """
 
 from __future__ import annotations
@@ -15,28 +26,60 @@ import numpy as np
 
 from stiffpose.errors import InputError
 
-#: factor that turns a value in the unit into SI (m, rad, N, N·m)
-FACTORS = MappingProxyType({
-    "m": 1.0, "mm": 1e-3, "cm": 1e-2, "um": 1e-6, "µm": 1e-6,
-    "rad": 1.0, "deg": math.pi / 180.0,
-    "n": 1.0, "kn": 1e3,
-    "nm": 1.0, "n*m": 1.0, "n.m": 1.0, "n·m": 1.0,
-    "n*m/rad": 1.0, "n.m/rad": 1.0, "n·m/rad": 1.0, "nm/rad": 1.0,
-    "mn*m/rad": 1e6, "mn.m/rad": 1e6, "mn·m/rad": 1e6, "mnm/rad": 1e6,
-    "kn*m/rad": 1e3, "kn.m/rad": 1e3, "kn·m/rad": 1e3, "knm/rad": 1e3,
+_DEG = math.pi / 180.0
+
+
+def _spellings(base: dict, dim: str) -> dict:
+    out = {}
+    for unit, f in base.items():
+        for s in {unit, unit.replace("*", "·"), unit.replace("*", "."), unit.replace("*", "")}:
+            out[s] = (f, dim)
+    return out
+
+
+#: unit → (factor to SI, dimension)
+UNITS = MappingProxyType({
+    **_spellings({"m": 1.0, "mm": 1e-3, "cm": 1e-2, "um": 1e-6, "µm": 1e-6, "nm": 1e-9}, "length"),
+    **_spellings({"rad": 1.0, "deg": _DEG, "mrad": 1e-3, "urad": 1e-6, "µrad": 1e-6}, "angle"),
+    **_spellings({"N": 1.0, "kN": 1e3}, "force"),
+    **_spellings({"N*m": 1.0, "kN*m": 1e3}, "torque"),
+    **_spellings({"N*m/rad": 1.0, "kN*m/rad": 1e3, "MN*m/rad": 1e6, "N*m/deg": 1.0 / _DEG}, "stiffness"),
+    **_spellings({"rad/s": 1.0, "deg/s": _DEG}, "angular velocity"),
+})
+#: what each dimension is called in messages, with its usual units
+DIMENSIONS = MappingProxyType({
+    "length": "m, mm, cm, um, nm", "angle": "rad, deg, mrad, urad", "force": "N, kN",
+    "torque": "N*m, kN*m", "stiffness": "N*m/rad, kN*m/rad, MN*m/rad", "angular velocity": "rad/s, deg/s",
 })
 
 
-def factor(unit: str, where: str = "unit") -> float:
-    """SI factor of ``unit`` (case-insensitive); ``where`` names the field in errors."""
-    key = str(unit).strip().lower()
-    if key not in FACTORS:
-        raise InputError(f"{where}: unknown unit {unit!r}, expected one of "
-                         f"{sorted(set(k for k in FACTORS if k.isascii()))}")
-    return FACTORS[key]
+def lookup(unit, where: str = "unit") -> tuple[float, str]:
+    """``(factor to SI, dimension)`` of a unit; exact spelling first, then case-insensitive."""
+    if not isinstance(unit, str):
+        raise InputError(f"{where}: expected a unit name (a string), got {unit!r}")
+    key = unit.strip()
+    if key in UNITS:
+        return UNITS[key]
+    hits = {k: v for k, v in UNITS.items() if k.lower() == key.lower()}
+    kinds = {v for v in hits.values()}
+    if len(kinds) == 1:
+        return next(iter(kinds))
+    if len(kinds) > 1:
+        raise InputError(f"{where}: unit {unit!r} is ambiguous ({', '.join(sorted(hits))}); write it exactly")
+    raise InputError(f"{where}: unknown unit {unit!r}; known: "
+                     + "; ".join(f"{d}: {u}" for d, u in DIMENSIONS.items()))
 
 
-def to_si(value, unit: str, where: str = "unit"):
+def factor(unit, where: str = "unit", dimension: str | None = None) -> float:
+    """SI factor of ``unit``; with ``dimension`` the unit must be of that dimension."""
+    f, dim = lookup(unit, where)
+    if dimension is not None and dim != dimension:
+        raise InputError(f"{where}: {unit!r} is a{'n' if dim[0] in 'aeiou' else ''} {dim} unit, expected a "
+                         f"{dimension} unit ({DIMENSIONS[dimension]})")
+    return f
+
+
+def to_si(value, unit: str, where: str = "unit", dimension: str | None = None):
     """Value in ``unit`` → SI; arrays stay arrays."""
-    f = factor(unit, where)
+    f = factor(unit, where, dimension)
     return value * f if np.isscalar(value) else np.asarray(value, dtype=float) * f

@@ -1,4 +1,5 @@
-"""Figures (matplotlib, Agg backend): workspace clouds, zone heat maps."""
+"""Figures (matplotlib, Agg backend): workspace clouds, capability maps, zone heat maps, postures,
+worktable floor maps.  Big batches are summarised, never drawn one bar per hole."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from stiffpose.io.files import write_atomic
+from stiffpose.status import Status
 
 
 def _fig():
@@ -89,9 +91,32 @@ def plot_zone(zone, path, title: str = "") -> Path:
     return _save(fig, path)
 
 
+#: above this many holes the posture figure is a histogram, not one bar group per hole
+MAX_BARS = 60
+
+
+def _plot_posture_summary(results, path, title: str) -> Path:
+    plt = _fig()
+    ok = [r for r in results if r.status is Status.OPTIMAL]
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    for lab, f, col in (("fixed γ = 0 (dissertation)", lambda r: r.baselines.get("fixed_gamma"), "0.7"),
+                        ("stiffpose", lambda r: r.objective, "tab:blue")):
+        v = np.array([f(r) for r in ok if f(r) is not None], float) * 1e6
+        if v.size:
+            ax.hist(v, bins=40, alpha=0.6, label=f"{lab} (median {np.median(v):.2f} µm)", color=col)
+    ax.set_xlabel("predicted deflection [µm]")
+    ax.set_ylabel("holes")
+    ax.set_title(title or f"{len(results)} holes ({len(results) - len(ok)} infeasible)", fontsize=9)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
 def plot_postures(results, path, title: str = "") -> Path:
     """Per-hole predicted deflection: planned posture vs the two baselines."""
     plt = _fig()
+    if len(results) > MAX_BARS:
+        return _plot_posture_summary(results, path, title)
     names = [r.hole.name or f"#{i + 1}" for i, r in enumerate(results)]
     x = np.arange(len(results))
 
@@ -103,7 +128,7 @@ def plot_postures(results, path, title: str = "") -> Path:
     ax.bar(x - w, vals(lambda r: r.baselines.get("fixed_gamma")), w, label="fixed γ = 0 (dissertation)", color="0.7")
     ax.bar(x, vals(lambda r: r.baselines.get("coarse_20deg")), w, label="coarse γ, 20° steps", color="0.45")
     ax.bar(x + w, vals(lambda r: r.objective), w, label="stiffpose", color="tab:blue")
-    bad = [i for i, r in enumerate(results) if r.status != "optimal"]
+    bad = [i for i, r in enumerate(results) if r.status is not Status.OPTIMAL]
     for i in bad:
         ax.text(i, 0, "infeasible", rotation=90, ha="center", va="bottom", color="tab:red")
     ax.set_xticks(x, names, rotation=45 if len(results) > 8 else 0)
@@ -169,4 +194,24 @@ def plot_placement(problem, result, path, title: str = "") -> Path:
     ax.legend(loc="lower left", fontsize=8, facecolor="0.85")
     ax.set_title(title or "worktable placement")
     fig.tight_layout()
+    return _save(fig, path)
+
+
+def plot_capability(cmap, path, title: str = "") -> Path:
+    """Capability map: the best reachable fraction of tool directions over each vertical column
+    (top view) and over each x–z column (side view)."""
+    plt = _fig()
+    c, f, h = cmap.centres, cmap.fraction, cmap.voxel
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.8))
+    for ax, (i, j), lab in zip(axes, ((0, 1), (0, 2)), ("top view: x, y [m]", "side view: x, z [m]")):
+        keys = np.round(c[:, [i, j]] / h).astype(int)
+        uk, inv = np.unique(keys, axis=0, return_inverse=True)
+        best = np.zeros(len(uk))
+        np.maximum.at(best, inv.ravel(), f)
+        sc = ax.scatter(uk[:, 0] * h, uk[:, 1] * h, c=100 * best, s=12, marker="s", cmap="viridis", vmin=0, vmax=100)
+        ax.set_aspect("equal")
+        ax.set_title(lab, fontsize=9)
+        ax.grid(alpha=0.3)
+    fig.colorbar(sc, ax=axes, label="reachable tool directions [%] (best over the hidden axis)")
+    fig.suptitle(title or f"capability map, {h * 100:.0f} cm voxels, {len(cmap.directions)} directions", fontsize=10)
     return _save(fig, path)

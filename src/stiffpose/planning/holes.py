@@ -2,45 +2,50 @@
 
 CSV columns: ``x, y, z`` (required), ``nx, ny, nz`` (the axis; all three or
 none), ``thrust``, ``torque``, ``name`` (optional). Units SI, or a suffix in
-the header: ``x[mm]``, ``thrust[kN]``.
+the header: ``x[mm]``, ``thrust[kN]``, ``torque[N*m]``.  A hole's thrust comes
+from its own row or table, else from the defaults given; with neither it is an
+error (the load decides the answer, so it is never guessed).
 """
 
 from __future__ import annotations
 
+from types import MappingProxyType
+
 import numpy as np
 
-from stiffpose.io.csvfile import number, read_table
 from stiffpose.errors import InputError
+from stiffpose.io import schema
+from stiffpose.io.csvfile import number, read_table
 from stiffpose.planning.posture import Hole
+
+HOLE_KEYS = ("point", "axis", "thrust", "torque", "name")
+CSV_COLUMNS = MappingProxyType({"name": None, "x": "length", "y": "length", "z": "length", "nx": None, "ny": None,
+                                "nz": None, "thrust": "force", "torque": "torque"})
+
+
+def _thrust(value, defaults: dict, where: str) -> float:
+    if value is not None:
+        return value
+    if "thrust" in defaults:
+        return defaults["thrust"]
+    raise InputError(f"{where}: no thrust: give thrust for the hole or in the defaults ([defaults] thrust = …)")
 
 
 def hole_from_table(t: dict, where: str, defaults: dict | None = None, lu: float = 1.0,
                     name: str = "") -> Hole:
-    """A :class:`Hole` from a TOML table ``{point, axis, thrust, torque, name}``."""
+    """A :class:`Hole` from a TOML table ``{point, axis, thrust, torque, name}``.
+
+    >>> hole_from_table({"point": [0.8, 0, 0.5], "thrust": 300}, "p.toml: holes[0]").thrust
+    300.0
+    """
     defaults = defaults or {}
-    if not isinstance(t, dict):
-        raise InputError(f"{where}: expected a table with point = [x, y, z]")
-    for k in t:
-        if k not in ("point", "axis", "thrust", "torque", "name"):
-            raise InputError(f"{where}: unknown field '{k}'; expected point, axis, thrust, torque, name")
-    if "point" not in t:
-        raise InputError(f"{where}: missing field 'point' (3 numbers)")
-
-    def vec(key):
-        v = t[key]
-        if not isinstance(v, list) or len(v) != 3 or not all(
-                isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
-            raise InputError(f"{where}.{key}: expected 3 numbers, got {v!r}")
-        a = np.asarray(v, float)
-        if not np.all(np.isfinite(a)):
-            raise InputError(f"{where}.{key}: expected finite numbers, got {v!r}")
-        return a
-
-    nm = str(t.get("name", name))
-    axis = vec("axis") if "axis" in t else defaults.get("axis")
+    schema.fields(t, where, ("point",), HOLE_KEYS[1:])
+    axis = schema.numbers(t, "axis", where, 3) if "axis" in t else defaults.get("axis")
+    thrust = schema.number(t, "thrust", where, None, nonneg=True)
+    torque = schema.number(t, "torque", where, defaults.get("torque", 0.0))
     try:
-        return Hole(vec("point") * lu, axis, thrust=t.get("thrust", defaults.get("thrust", 250.0)),
-                    torque=t.get("torque", defaults.get("torque", 0.0)), name=nm)
+        return Hole(schema.numbers(t, "point", where, 3) * lu, axis, thrust=_thrust(thrust, defaults, where),
+                    torque=torque, name=schema.string(t, "name", where, name))
     except InputError as exc:
         raise InputError(f"{where}: {exc}") from None
 
@@ -56,10 +61,7 @@ def read_holes(path, defaults: dict | None = None) -> list[Hole]:
     ('A1', [0.8, 0.0, 0.55], 300.0)
     """
     defaults = defaults or {}
-    p, cols, scale, body = read_table(path)
-    for c in ("x", "y", "z"):
-        if c not in cols:
-            raise InputError(f"{p}: missing column {c}; expected x, y, z[, nx, ny, nz][, thrust, torque][, name]")
+    p, cols, scale, body = read_table(path, CSV_COLUMNS, required=("x", "y", "z"))
     has_axis = all(c in cols for c in ("nx", "ny", "nz"))
     if any(c in cols for c in ("nx", "ny", "nz")) and not has_axis:
         raise InputError(f"{p}: give all of nx, ny, nz or none")
@@ -69,11 +71,11 @@ def read_holes(path, defaults: dict | None = None) -> list[Hole]:
         axis = np.array([vals["nx"], vals["ny"], vals["nz"]]) if has_axis else defaults.get("axis")
         try:
             holes.append(Hole([vals["x"], vals["y"], vals["z"]], axis,
-                              thrust=vals.get("thrust", defaults.get("thrust", 250.0)),
+                              thrust=_thrust(vals.get("thrust"), defaults, f"row {i}"),
                               torque=vals.get("torque", defaults.get("torque", 0.0)),
                               name=vals.get("name") or f"row {i}"))
         except InputError as exc:
-            raise InputError(f"{p}: row {i}: {exc}") from None
+            raise InputError(f"{p}: {exc}" if str(exc).startswith("row ") else f"{p}: row {i}: {exc}") from None
     if not holes:
         raise InputError(f"{p}: no data rows")
     return holes

@@ -23,15 +23,16 @@ from __future__ import annotations
 import os
 from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
+from stiffpose.status import Status
+
 from stiffpose.errors import InputError
 from stiffpose.frames import rot_z, transform
-from stiffpose.scenario import Geometry, Scenario, load_scenario
-from stiffpose.io.tomlfile import numbers, resolve
+from stiffpose.scenario import Geometry, Scenario
 from stiffpose.planning.posture import Hole, plan_posture
+from stiffpose.pools import pool_context
 
 
 @dataclass(frozen=True, eq=False)
@@ -86,14 +87,14 @@ class PlacementProblem:
 class PlacementResult:
     """The chosen table pose.
 
-    status : "optimal" | "infeasible"; reason; pose : (3,) (x [m], y [m], yaw [rad]);
+    status : Status (OPTIMAL | INFEASIBLE); reason; pose : (3,) (x [m], y [m], yaw [rad]);
     objective [m]; holes : one PostureResult per hole, in order; map : dict with
     ``x`` (nx,), ``y`` (ny,), ``objective`` (nx, ny) [m] (NaN infeasible) at the best
     yaw; naive : {"pose", "objective"} of the table centred in front of the robot;
     evaluations : number of placements evaluated.
     """
 
-    status: str
+    status: Status
     reason: str
     pose: np.ndarray | None
     objective: float | None
@@ -104,7 +105,7 @@ class PlacementResult:
     history: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
 
     def to_dict(self) -> dict:
-        return {"status": self.status, "reason": self.reason,
+        return {"status": self.status.value, "reason": self.reason,
                 "pose": None if self.pose is None else {"x_m": self.pose[0], "y_m": self.pose[1],
                                                         "yaw_deg": float(np.rad2deg(self.pose[2]))},
                 "objective_m": self.objective, "holes": [h.to_dict() for h in self.holes],
@@ -115,59 +116,6 @@ class PlacementResult:
 
 
 # --------------------------------------------------------------------------- problem files
-def load_placement(doc: dict) -> PlacementProblem:
-    """Validate a ``kind = "placement"`` document (see docs/file-formats.md)."""
-    from stiffpose.planning.holes import hole_from_table
-    where = str(doc["_path"])
-    sc = doc.get("scenario")
-    if not isinstance(sc, str):
-        raise InputError(f"{where}: scenario: expected the path of a cell file, got {sc!r}")
-    scene = load_scenario(resolve(doc["_path"], sc))
-    wt = doc.get("worktable")
-    if not isinstance(wt, dict):
-        raise InputError(f"{where}: missing table [worktable] with size = [x, y, z]")
-    size = numbers(wt, "size", f"{where}: worktable", 3)
-    if np.any(size <= 0):
-        raise InputError(f"{where}: worktable.size: expected 3 positive sizes [m], got {size.tolist()}")
-    tbl = doc.get("holes")
-    if not isinstance(tbl, list) or not tbl:
-        raise InputError(f"{where}: holes: expected a non-empty array of tables [[holes]]")
-    dflt = doc.get("defaults", {}) if isinstance(doc.get("defaults", {}), dict) else {}
-    holes = tuple(hole_from_table(t, f"{where}: holes[{i}]", dflt, name=f"hole {i + 1}")
-                  for i, t in enumerate(tbl))
-    s = doc.get("search")
-    if not isinstance(s, dict):
-        raise InputError(f"{where}: missing table [search] with x, y, yaw ranges")
-    rng = {}
-    for k in ("x", "y", "yaw"):
-        v = numbers(s, k, f"{where}: search", 2)
-        if not v[0] <= v[1]:
-            raise InputError(f"{where}: search.{k}: expected [low, high] with low ≤ high, got {v.tolist()}")
-        rng[k] = v
-    obj = s.get("objective", "max")
-    if obj not in ("max", "mean"):
-        raise InputError(f"{where}: search.objective: expected 'max' or 'mean', got {obj!r}")
-    ints = {}
-    for k, dv, lo in (("samples", 64, 4), ("refine_starts", 3, 0), ("refine_steps", 4, 0), ("map_steps", 9, 0)):
-        v = s.get(k, dv)
-        if not isinstance(v, int) or isinstance(v, bool) or v < lo:
-            raise InputError(f"{where}: search.{k}: expected an integer ≥ {lo}, got {v!r}")
-        ints[k] = v
-    po = s.get("posture_objective", "norm")
-    return PlacementProblem(scene, size, holes, rng["x"], rng["y"], rng["yaw"], obj, ints["samples"],
-                            ints["refine_starts"], ints["refine_steps"], ints["map_steps"], po, where,
-                            Path(where).stem)
-
-
-def load_problem(path):
-    """Load a problem file. ``kind = "placement"`` gives a :class:`PlacementProblem`;
-    other kinds give the validated document (a dict with ``kind``)."""
-    from stiffpose.problems.legacy import load_problem as _load
-    doc = _load(path)
-    return load_placement(doc) if doc["kind"] == "placement" else doc
-
-
-# --------------------------------------------------------------------------- evaluation
 def _overlap_reason(problem: PlacementProblem, pose) -> str:
     """'' if the table stands clear of the robot's base and the fixed obstacles, else why.
 
@@ -194,7 +142,7 @@ def evaluate_placement(problem: PlacementProblem, pose, baselines: bool = False)
     for h in problem.world_holes(pose):
         r = plan_posture(scene, h, objective=problem.posture_objective, refine=False, baselines=baselines)
         res.append(r)
-        if r.status != "optimal":
+        if r.status is not Status.OPTIMAL:
             return np.inf, res, f"hole {h.name!r}: {r.reason}"
     vals = np.array([r.objective for r in res])
     return float(vals.max() if problem.objective == "max" else vals.mean()), res, ""
@@ -237,7 +185,7 @@ def place_worktable(problem: PlacementProblem, executor: Executor | None = None,
 
     Parameters
     ----------
-    problem : PlacementProblem (see :func:`load_problem`)
+    problem : PlacementProblem, or the problem file's :class:`~stiffpose.problems.placement.PlacementJob`
     executor : concurrent.futures.Executor, optional
         Where candidates are evaluated. Default: a local process pool with
         ``workers`` processes (all cores). A Dask ``Client.get_executor()`` or
@@ -248,13 +196,17 @@ def place_worktable(problem: PlacementProblem, executor: Executor | None = None,
     Examples
     --------
     >>> import stiffpose as sp
-    >>> p = sp.load_problem(sp.robot.data_root() / "problems/worktable_placement.toml")
+    >>> p = sp.load_problem(sp.data_root() / "problems/worktable_placement.toml").spec
     >>> p.objective, len(p.holes) >= 8
     ('max', True)
     """
     from scipy.stats import qmc
+    problem = getattr(problem, "spec", problem)          # a loaded problem file (problems.placement)
+    if workers is not None and (not isinstance(workers, int) or workers < 1):
+        raise InputError(f"workers: expected a positive integer, got {workers!r}")
     own = executor is None and (workers is None or workers > 1)
-    ex = ProcessPoolExecutor(max_workers=workers or os.cpu_count() or 1) if own else executor
+    ex = ProcessPoolExecutor(max_workers=workers or os.cpu_count() or 1, mp_context=pool_context()) if own \
+        else executor
     lo = np.array([problem.x[0], problem.y[0], problem.yaw[0]])
     hi = np.array([problem.x[1], problem.y[1], problem.yaw[1]])
     span = hi - lo
@@ -322,8 +274,8 @@ def place_worktable(problem: PlacementProblem, executor: Executor | None = None,
                "objective_m": None if not np.isfinite(naive_obj) else float(naive_obj)}
     if not np.isfinite(best_obj):
         why = evals[0][2] or "every sampled placement is infeasible"
-        return PlacementResult("infeasible", f"no placement in the search box keeps every hole feasible "
+        return PlacementResult(Status.INFEASIBLE, f"no placement in the search box keeps every hole feasible "
                                f"(e.g. naive placement: {why})", None, None, (), fmap, naive_d, len(hist), H)
     obj, holes, _ = evaluate_placement(problem, best_pose, baselines=True)
-    return PlacementResult("optimal", "", np.asarray(best_pose, float), float(obj), tuple(holes), fmap,
+    return PlacementResult(Status.OPTIMAL, "", np.asarray(best_pose, float), float(obj), tuple(holes), fmap,
                            naive_d, len(hist), H)

@@ -33,6 +33,7 @@ import numpy as np
 from stiffpose.checks import check_array
 from stiffpose.analysis.objectives import OBJECTIVES, on_axis_tool, predicted_objective
 from stiffpose.errors import InputError
+from stiffpose.status import Status
 from stiffpose.frames import abg_to_matrix, matrix_to_abg, rot_z, transform
 from stiffpose.kinematics import BRANCH_NAMES
 from stiffpose.analysis.singularity import joint_margins, within_margins
@@ -44,6 +45,10 @@ GAMMA_STEP = 2.5
 _LB_CHUNK = 16
 #: local refinements (IPOPT) per hole with a tilt cone, a free axis or an off-axis TCP
 REFINE_STARTS = 8
+
+#: the largest hole load accepted [N, N·m] and the largest coordinate of a hole [m]
+MAX_LOAD = 1e7
+MAX_REACH = 1e3
 
 
 @dataclass(frozen=True, eq=False)
@@ -87,6 +92,11 @@ class Hole:
         if self.thrust < 0:
             raise InputError(f"{tag}thrust: expected a force ≥ 0 N (it pushes the tool back along "
                              f"the axis), got {self.thrust}")
+        if self.thrust > MAX_LOAD or abs(self.torque) > MAX_LOAD:
+            raise InputError(f"{tag}thrust/torque: expected at most {MAX_LOAD:g} N (N·m), got "
+                             f"{self.thrust:g} N, {self.torque:g} N·m")
+        if np.abs(p).max() > MAX_REACH:
+            raise InputError(f"{tag}point: {p.tolist()} is more than {MAX_REACH:g} m from the origin; not a cell")
 
     def wrench(self, d) -> np.ndarray:
         """Load on the tool for tool axis ``d (..., 3)``: ``(..., 6)`` [N, N·m]."""
@@ -102,7 +112,7 @@ class Hole:
 class PostureResult:
     """The planned posture of one hole.
 
-    status : "optimal" or "infeasible"; reason : why not (out of reach,
+    status : :class:`~stiffpose.status.Status` (OPTIMAL or INFEASIBLE); reason : why not (out of reach,
     outside the joint limits, only singular, only colliding) or "";
     q : (6,) [rad]; objective [m]; deflection : (6,) [m, rad] predicted TCP
     twist; clearance [m] exact, between the closest pair ``closest`` =
@@ -114,7 +124,7 @@ class PostureResult:
     sampled (direction, branch) pairs that were feasible before collisions.
     """
 
-    status: str
+    status: Status
     reason: str
     hole: Hole
     objective_name: str
@@ -142,7 +152,7 @@ class PostureResult:
         return 1.0 - self.objective / b
 
     def to_dict(self) -> dict:
-        return {"hole": self.hole.to_dict(), "status": self.status, "reason": self.reason,
+        return {"hole": self.hole.to_dict(), "status": self.status.value, "reason": self.reason,
                 "objective_name": self.objective_name, "objective_m": self.objective, "q": self.q,
                 "deflection": self.deflection, "clearance_m": self.clearance,
                 "closest_pair": {"body": self.closest[0], "obstacle": self.closest[1]} if self.closest else None,
@@ -396,9 +406,9 @@ def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0
     Examples
     --------
     >>> import stiffpose as sp
-    >>> s = sp.load_scenario(sp.robot.data_root() / "scenarios/cells/m10ia_drilling_cell.toml")
+    >>> s = sp.load_scenario(sp.data_root() / "scenarios/cells/m10ia_drilling_cell.toml")
     >>> r = sp.plan_posture(s, sp.Hole([0.75, -0.2, 0.55], [0, 0, -1], thrust=250.0, torque=3.0))
-    >>> r.status, r.objective < r.baselines["coarse_20deg"] * 1.0000001
+    >>> r.status.value, r.objective < r.baselines["coarse_20deg"] * 1.0000001
     ('optimal', True)
     """
     if objective not in OBJECTIVES:
@@ -479,7 +489,7 @@ def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0
         baselines = {}
     n_cand = int(sr.feas.any(axis=1).sum())
     if best is None:
-        return PostureResult("infeasible", _reason(scene, hole, dirs), hole, objective, baselines=baselines,
+        return PostureResult(Status.INFEASIBLE, _reason(scene, hole, dirs), hole, objective, baselines=baselines,
                              tilt_deg=float(tilt_deg), candidates=n_cand)
     obj, di, s, q, g = best
     refined, rstatus = False, ""
@@ -505,7 +515,7 @@ def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0
                 q, obj, di, s, refined, rstatus = qr, o_r, d0, s0, True, st
     chk = _verify(scene, hole, q, n_ref if hole.axis is not None else None, cos_tilt)
     if chk is None:  # pragma: no cover - the exact filters above make this unreachable
-        return PostureResult("infeasible", "the best candidate failed exact verification", hole, objective,
+        return PostureResult(Status.INFEASIBLE, "the best candidate failed exact verification", hole, objective,
                              baselines=baselines, tilt_deg=float(tilt_deg), candidates=n_cand)
     T, rep, (w_, s_, e_) = chk
     d = T[:3, 2]
@@ -513,7 +523,7 @@ def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0
     obj = float(obj)
     br = int(sr.branch[di, 0, s])
     return PostureResult(
-        "optimal", "", hole, objective, q=q, objective=obj, deflection=dt, clearance=rep.clearance,
+        Status.OPTIMAL, "", hole, objective, q=q, objective=obj, deflection=dt, clearance=rep.clearance,
         closest=tuple(rep.closest),
         margins={"wrist_deg": float(np.rad2deg(np.arcsin(min(1.0, w_)))), "shoulder_m": float(s_),
                  "elbow_deg": float(np.rad2deg(e_)), "self_distance_m": rep.self_distance,
@@ -530,9 +540,9 @@ def plan_postures(scene, holes, objective: str = "norm", tilt_deg: float = 0.0, 
     """:func:`plan_posture` for every hole, in order (with an optional progress bar).
 
     >>> import stiffpose as sp
-    >>> s = sp.load_scenario(sp.robot.data_root() / "scenarios/cells/m10ia_drilling_cell.toml")
+    >>> s = sp.load_scenario(sp.data_root() / "scenarios/cells/m10ia_drilling_cell.toml")
     >>> rs = plan_postures(s, [Hole([0.75, y, 0.55], [0, 0, -1]) for y in (-0.3, -0.1)])
-    >>> [r.status for r in rs]
+    >>> [r.status.value for r in rs]
     ['optimal', 'optimal']
     """
     holes = list(holes)

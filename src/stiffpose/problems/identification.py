@@ -1,13 +1,23 @@
-"""CLI glue for identification: tables and problem files."""
+"""``kind = "identification"``: simulate the described rig, identify with each estimator, compare.
+
+Keys: ``robot``, ``grid`` (thesis), ``noise`` (thesis | tracker | none), ``wrench``
+(tool load [N, N·m]), ``k_true`` (the stiffness the rig simulates [N·m/rad]; default the
+robot file's), ``seed``, ``method`` (mp | wls | bounded | ridge | all).
+"""
 
 from __future__ import annotations
-
 
 import numpy as np
 from rich.table import Table
 
+from dataclasses import dataclass
+
 from stiffpose.errors import InputError
-from stiffpose.io.tomlfile import numbers
+from stiffpose.io import schema
+from stiffpose.problems.base import Problem, Result
+from stiffpose.problems.common import robot_of
+from stiffpose.robot import Robot
+from stiffpose.status import Status, worst
 from stiffpose.identification.estimators import METHODS, identify
 from stiffpose.identification.simulate import simulate_measurements, thesis_postures
 
@@ -53,33 +63,70 @@ def missing(results, robot) -> list[str]:
     return lines
 
 
-def run_methods(meas, robot, method: str):
-    methods = METHODS if method == "all" else (method,)
-    if method != "all" and method not in METHODS:
-        raise InputError(f"--method: expected one of {', '.join(METHODS)} or all, got {method!r}")
-    return [identify(meas, robot, m) for m in methods]
+KIND = "identification"
+KEYS = ("robot", "grid", "noise", "wrench", "k_true", "seed", "method")
 
 
-def solve_identification(doc: dict, as_json: bool, outdir):
-    """``kind = "identification"``: simulate the described rig, identify with each method."""
-    from stiffpose import cli
-    from stiffpose.problems.legacy import _robot_of
-    where = str(doc["_path"])
-    robot = _robot_of(doc, where)
-    grid = doc.get("grid", "thesis")
-    if grid != "thesis":
-        raise InputError(f"{where}: grid: expected 'thesis', got {grid!r}")
-    q = thesis_postures(robot)
-    w = numbers(doc, "wrench", where, 6)
-    k_true = numbers(doc, "k_true", where, robot.n) if "k_true" in doc else None
-    seed = doc.get("seed", 0)
-    meas = simulate_measurements(robot, q, w, k_true=k_true, noise=doc.get("noise", "thesis"), rng=seed)
-    results = run_methods(meas, robot, doc.get("method", "all"))
-    gaps = missing(results, robot)
-    res = {"kind": "identification", "robot": robot.name, "k_true": k_true,
-           "results": [r.to_dict() for r in results], "missing": gaps}
-    cli._emit(res, as_json, outdir)
-    if not as_json:
-        cli.out.print(results_table(results, robot, f"{where}: identification"))
-        for line in gaps:
-            cli.out.print(line, markup=False, style="yellow")
+@dataclass(frozen=True, eq=False)
+class IdentificationBatch(Result):
+    """One :class:`~stiffpose.identification.IdentificationResult` per method; ``missing``: what the
+    data cannot tell, in words."""
+
+    robot: Robot = None
+    k_true: np.ndarray | None = None
+    results: tuple = ()
+    missing: tuple = ()
+    title: str = ""
+
+    def to_dict(self) -> dict:
+        return {"kind": KIND, "robot": self.robot.name, **super().to_dict(), "k_true": self.k_true,
+                "results": [r.to_dict() for r in self.results], "missing": list(self.missing),
+                "units": {"stiffness": "N*m/rad", "k_true": "N*m/rad", "ci": "N*m/rad"}}
+
+    def tables(self) -> list:
+        from rich.text import Text
+        return [results_table(self.results, self.robot, self.title)] + [Text(m, style="yellow") for m in self.missing]
+
+
+def batch(robot, results, title: str, k_true=None) -> IdentificationBatch:
+    """The batch result of several estimators on one data set (the CLI's ``identify`` too)."""
+    gaps = tuple(missing(results, robot))
+    st = worst(r.status for r in results)
+    if not any(r.identifiable.any() for r in results):
+        return IdentificationBatch(Status.INFEASIBLE, "no joint is identifiable from these measurements"
+                                   + (f" ({gaps[0]})" if gaps else ""), robot=robot, k_true=k_true,
+                                   results=tuple(results), missing=gaps, title=title)
+    return IdentificationBatch(st, robot=robot, k_true=k_true, results=tuple(results), missing=gaps, title=title)
+
+
+@dataclass(frozen=True, eq=False)
+class IdentificationProblem(Problem):
+    robot: Robot = None
+    noise: str = "thesis"
+    wrench: np.ndarray = None
+    k_true: np.ndarray | None = None
+    seed: int = 0
+    method: str = "all"
+    KIND = KIND
+
+    def solve(self, progress: bool = False, **options) -> IdentificationBatch:
+        meas = simulate_measurements(self.robot, thesis_postures(self.robot), self.wrench, k_true=self.k_true,
+                                     noise=self.noise, rng=self.seed)
+        res = identify(meas, self.robot, self.method)
+        res = res if isinstance(res, tuple) else (res,)
+        return batch(self.robot, res, f"{self.name}: identification", self.k_true)
+
+
+def load(doc: dict, path) -> IdentificationProblem:
+    where = str(path)
+    schema.fields(doc, where, ("robot", "wrench"), Problem.COMMON_KEYS + KEYS)
+    robot = robot_of(doc, path)
+    schema.string(doc, "grid", where, "thesis", ("thesis",))
+    k_true = schema.numbers(doc, "k_true", where, robot.n) if "k_true" in doc else None
+    if k_true is not None and np.any(k_true <= 0):
+        raise InputError(f"{where}: k_true: expected positive stiffness [N·m/rad], got {k_true.tolist()}")
+    return IdentificationProblem(path, path.stem, robot=robot,
+                                 noise=schema.string(doc, "noise", where, "thesis", ("thesis", "tracker", "none")),
+                                 wrench=schema.numbers(doc, "wrench", where, 6), k_true=k_true,
+                                 seed=schema.integer(doc, "seed", where, 0, lo=0),
+                                 method=schema.string(doc, "method", where, "all", METHODS + ("all",)))

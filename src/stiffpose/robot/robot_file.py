@@ -1,8 +1,13 @@
-"""Robot TOML files (format in ``docs/file-formats.md``)."""
+"""Robot TOML files (format in ``docs/robots.md`` and ``docs/file-formats.md``).
+
+The kinematics are a ``[chain]`` (standard DH rows) or, for an ortho-parallel
+robot, ``[opw]`` parameters alone (ROS-Industrial ``opw_kinematics`` convention,
+``q = sign · (θ + offset)``); with both, the OPW parameters must reproduce the
+chain.  ``[limits]`` are required; ``[stiffness]`` and ``[[meshes]]`` optional.
+"""
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
@@ -10,95 +15,142 @@ import numpy as np
 from stiffpose import kinematics as kin
 from stiffpose.errors import InputError
 from stiffpose.frames import rot_x, transform, xyz_rpy_to_transform
-from stiffpose.io.tomlfile import numbers, read_toml
-from stiffpose.io.units import factor
+from stiffpose.io import schema
+from stiffpose.io.tomlfile import read_toml, resolve
 from stiffpose.robot.model import Mesh, Robot, make_robot
 
+TOP_KEYS = ("name", "description", "chain", "opw", "limits", "stiffness", "meshes")
+CHAIN_KEYS = ("convention", "length_unit", "angle_unit", "joints", "dh", "flange_xyz", "flange_rpy",
+              "base_xyz", "base_rpy")
+OPW_KEYS = ("a1", "a2", "b", "c1", "c2", "c3", "c4", "offsets", "sign_corrections", "length_unit", "angle_unit",
+            "joints", "source")
+LIMIT_KEYS = ("angle_unit", "lower", "upper", "velocity", "source")
+DH_KEYS = ("a", "d", "alpha", "offset", "sign")
 
-def _get(d: dict, key: str, where: str, kind=None):
-    if key not in d:
-        raise InputError(f"{where}: missing field '{key}'")
-    v = d[key]
-    if kind is not None and not isinstance(v, kind) or isinstance(v, bool):
-        raise InputError(f"{where}.{key}: expected {getattr(kind, '__name__', kind)}, got {v!r}")
-    return v
+
+def _dh(d, a, alpha):
+    """Standard DH row ``Tz(d) Tx(a) Rx(α)`` (θ is the joint's)."""
+    return transform(p=[0.0, 0.0, d]) @ transform(rot_x(alpha), [a, 0.0, 0.0])
 
 
-def _dh(theta_offset, d, a, alpha):
-    return transform(rot_x(alpha), [a, 0.0, 0.0]) if d == 0 else \
-        transform(p=[0.0, 0.0, d]) @ transform(rot_x(alpha), [a, 0.0, 0.0])
+def opw_chain(p: kin.OPWParameters):
+    """The canonical chain of an OPW robot, ``(T_base, F (6, 4, 4), sign, offset, T_tip)``: joint frames at
+    J1 (z up), J2 and J3 (z along the OPW y), the wrist centre for J4–J6, and the flange c4 beyond it;
+    ``fk`` is then the OPW forward kinematics (flange frame) and the public joint angles are
+    ``q = sign · (θ_opw + offset)``.
+
+    >>> p = kin.OPWParameters(0.15, -0.2, 0.0, 0.45, 0.6, 0.64, 0.1, np.zeros(6), np.ones(6))
+    >>> Tb, F, s, o, Tt = opw_chain(p)
+    >>> q = np.array([0.1, 0.2, -0.3, 0.4, 0.5, 0.6])
+    >>> T = kin.chain_fk(kin.Chain(T_base=Tb, F=F, sign=s, offset=o, T_tip=Tt), q)
+    >>> bool(np.allclose(T, kin.opw_fk(p, q)))
+    True
+    """
+    down, up = rot_x(-np.pi / 2), rot_x(np.pi / 2)        # z → +y, and back
+    F = np.stack([transform(down, [p.a1, p.b, p.c1]), transform(p=[0.0, -p.c2, 0.0]),
+                  transform(up, [p.a2, -p.c3, 0.0]), transform(down), transform(up),
+                  transform(p=[0.0, 0.0, p.c4])])
+    s = np.asarray(p.sign_corrections, float)
+    return np.eye(4), F, s, -np.asarray(p.offsets, float), np.eye(4)
+
+
+def _opw(doc: dict, where: str, lu_default: float, au_default: float) -> kin.OPWParameters:
+    ow = f"{where}: opw"
+    o = schema.fields(schema.table(doc, "opw", where), ow, ("a1", "a2", "b", "c1", "c2", "c3", "c4",
+                                                             "offsets", "sign_corrections"), OPW_KEYS[9:])
+    lu = schema.unit(o, "length_unit", ow, "length", "m") if "length_unit" in o else lu_default
+    au = schema.unit(o, "angle_unit", ow, "angle", "rad") if "angle_unit" in o else au_default
+    sg = schema.numbers(o, "sign_corrections", ow, 6)
+    if not np.all(np.isin(sg, (-1, 1))):
+        raise InputError(f"{ow}.sign_corrections: expected 6 values of 1 or -1, got {sg.tolist()}")
+    return kin.OPWParameters(**{k: schema.number(o, k, ow) * lu for k in ("a1", "a2", "b", "c1", "c2", "c3", "c4")},
+                             offsets=schema.numbers(o, "offsets", ow, 6) * au, sign_corrections=sg)
+
+
+def _names(d: dict, where: str, n: int) -> list:
+    if "joints" not in d:
+        return [f"joint_{i + 1}" for i in range(n)]
+    j = d["joints"]
+    if not isinstance(j, list) or len(j) != n or not all(isinstance(x, str) and x for x in j) or len(set(j)) != n:
+        raise InputError(f"{where}.joints: expected {n} distinct joint names, got {j!r}")
+    return j
 
 
 def load_robot_toml(path: Path) -> Robot:
-    """Load a robot TOML file (format in ``docs/file-formats.md``)."""
+    """Load a robot TOML file; every error names the file and the key."""
     where = str(path)
     doc = read_toml(path)
-    name = str(doc.get("name", Path(path).parent.name))
-    ch = _get(doc, "chain", where, dict)
-    cw = f"{where}: chain"
-    lu = factor(ch.get("length_unit", "m"), f"{cw}.length_unit")
-    au = factor(ch.get("angle_unit", "rad"), f"{cw}.angle_unit")
-    conv = ch.get("convention", "dh")
-    if conv != "dh":
-        raise InputError(f"{cw}.convention: expected 'dh', got {conv!r}")
-    rows = _get(ch, "dh", cw, list)
-    joints = ch.get("joints", [f"joint_{i + 1}" for i in range(len(rows))])
-    F, sign, offset = [], [], []
-    for i, row in enumerate(rows):
-        rw = f"{cw}.dh[{i}]"
-        if not isinstance(row, dict):
-            raise InputError(f"{rw}: expected a table with a, d, alpha, offset, sign")
-        vals = {}
-        for key in ("a", "d", "alpha", "offset"):
-            v = _get(row, key, rw)
-            if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
-                raise InputError(f"{rw}.{key}: expected a finite number, got {v!r}")
-            vals[key] = float(v)
-        s = row.get("sign", 1)
-        if s not in (1, -1):
-            raise InputError(f"{rw}.sign: expected 1 or -1, got {s!r}")
-        F.append(_dh(0.0, vals["d"] * lu, vals["a"] * lu, vals["alpha"] * au))
-        sign.append(float(s))
-        offset.append(vals["offset"] * au)
-    n = len(rows)
-    T_last_flange = xyz_rpy_to_transform(numbers(ch, "flange_xyz", cw, 3, [0, 0, 0]) * lu,
-                                         numbers(ch, "flange_rpy", cw, 3, [0, 0, 0]) * au)
-    lim = _get(doc, "limits", where, dict)
+    schema.fields(doc, where, ("limits",), TOP_KEYS[:2] + TOP_KEYS[2:4] + TOP_KEYS[5:])
+    if "chain" not in doc and "opw" not in doc:
+        raise InputError(f"{where}: missing [chain] (DH rows) or [opw] (OPW parameters): the kinematics")
+    name = schema.string(doc, "name", where, Path(path).parent.name)
+    opw = None
+    if "chain" in doc:
+        cw = f"{where}: chain"
+        ch = schema.fields(schema.table(doc, "chain", where), cw, ("dh",), CHAIN_KEYS)
+        lu = schema.unit(ch, "length_unit", cw, "length", "m")
+        au = schema.unit(ch, "angle_unit", cw, "angle", "rad")
+        schema.string(ch, "convention", cw, "dh", ("dh",))
+        rows = ch["dh"]
+        if not isinstance(rows, list) or not rows or not all(isinstance(r, dict) for r in rows):
+            raise InputError(f"{cw}.dh: expected a non-empty list of tables {{a, d, alpha, offset, sign}}")
+        F, sign, offset = [], [], []
+        for i, row in enumerate(rows):
+            rw = f"{cw}.dh[{i}]"
+            schema.fields(row, rw, DH_KEYS[:4], DH_KEYS[4:])
+            v = {k: schema.number(row, k, rw) for k in DH_KEYS[:4]}
+            s = schema.integer(row, "sign", rw, 1)
+            if s not in (1, -1):
+                raise InputError(f"{rw}.sign: expected 1 or -1, got {s!r}")
+            F.append(_dh(v["d"] * lu, v["a"] * lu, v["alpha"] * au))
+            sign.append(float(s))
+            offset.append(v["offset"] * au)
+        joints = _names(ch, cw, len(rows))
+        T_base = xyz_rpy_to_transform(schema.numbers(ch, "base_xyz", cw, 3, [0, 0, 0]) * lu,
+                                      schema.numbers(ch, "base_rpy", cw, 3, [0, 0, 0]) * au)
+        T_last = xyz_rpy_to_transform(schema.numbers(ch, "flange_xyz", cw, 3, [0, 0, 0]) * lu,
+                                      schema.numbers(ch, "flange_rpy", cw, 3, [0, 0, 0]) * au)
+        if "opw" in doc:
+            opw = _opw(doc, where, lu, au)
+    else:
+        lu, au = 1.0, 1.0
+        opw = _opw(doc, where, 1.0, 1.0)
+        T_base, F, sign, offset, T_last = opw_chain(opw)
+        joints = _names(schema.table(doc, "opw", where), f"{where}: opw", 6)
+    n = len(joints)
     lw = f"{where}: limits"
-    lau = factor(lim.get("angle_unit", "rad"), f"{lw}.angle_unit")
-    lower = numbers(lim, "lower", lw, n) * lau
-    upper = numbers(lim, "upper", lw, n) * lau
-    velocity = numbers(lim, "velocity", lw, n) * lau if "velocity" in lim else None
+    lim = schema.fields(schema.table(doc, "limits", where, required=True), lw, ("lower", "upper"), LIMIT_KEYS[:1]
+                        + LIMIT_KEYS[3:])
+    lau = schema.unit(lim, "angle_unit", lw, "angle", "rad")
+    lower = schema.numbers(lim, "lower", lw, n) * lau
+    upper = schema.numbers(lim, "upper", lw, n) * lau
+    velocity = schema.numbers(lim, "velocity", lw, n) * lau if "velocity" in lim else None
     stiffness, ssrc = None, ""
     if "stiffness" in doc:
-        st = _get(doc, "stiffness", where, dict)
         sw = f"{where}: stiffness"
-        k = numbers(st, "values", sw, n) * factor(st.get("unit", "N*m/rad"), f"{sw}.unit")
+        st = schema.fields(schema.table(doc, "stiffness", where), sw, ("values", "unit"), ("source",))
+        k = schema.numbers(st, "values", sw, n) * schema.unit(st, "unit", sw, "stiffness", "N*m/rad")
         if np.any(k <= 0):
             raise InputError(f"{sw}.values: expected strictly positive stiffness, got {k.tolist()}")
-        stiffness, ssrc = k, str(st.get("source", ""))
+        stiffness, ssrc = k, schema.string(st, "source", sw, "")
     meshes = []
-    for i, m in enumerate(doc.get("meshes", [])):
+    for i, m in enumerate(schema.tables(doc, "meshes", where)):
         mw = f"{where}: meshes[{i}]"
-        body = _get(m, "body", mw, int)
-        if not 0 <= body <= n:
-            raise InputError(f"{mw}.body: expected 0…{n}, got {body}")
-        mp = Path(path).parent / str(_get(m, "file", mw, str))
+        schema.fields(m, mw, ("body", "file"), ("link", "xyz", "rpy"))
+        body = schema.integer(m, "body", mw, lo=0, hi=n)
+        mp = resolve(path, schema.string(m, "file", mw), f"{mw}.file")
         if not mp.is_file():
             raise InputError(f"{mw}.file: mesh {mp} not found")
-        X = xyz_rpy_to_transform(numbers(m, "xyz", mw, 3, [0, 0, 0]) * lu, numbers(m, "rpy", mw, 3, [0, 0, 0]) * au)
-        # mesh poses are given in DH frame `body`; store them relative to the rotated frame
+        X = xyz_rpy_to_transform(schema.numbers(m, "xyz", mw, 3, [0, 0, 0]) * lu,
+                                 schema.numbers(m, "rpy", mw, 3, [0, 0, 0]) * au)
+        # mesh poses are given in frame `body`; store them relative to the rotated frame
         L = X if body == 0 else F[body - 1] @ X
-        meshes.append(Mesh(str(m.get("link", mp.stem)), body, mp, L))
-    opw = None
-    if "opw" in doc:
-        o = _get(doc, "opw", where, dict)
-        ow = f"{where}: opw"
-        vals = {k: float(_get(o, k, ow)) * lu for k in ("a1", "a2", "b", "c1", "c2", "c3", "c4")}
-        opw = kin.OPWParameters(**vals, offsets=numbers(o, "offsets", ow, 6) * au,
-                                sign_corrections=numbers(o, "sign_corrections", ow, 6))
-    T_base = xyz_rpy_to_transform(numbers(ch, "base_xyz", cw, 3, [0, 0, 0]) * lu,
-                                  numbers(ch, "base_rpy", cw, 3, [0, 0, 0]) * au)
-    return make_robot(name, joints, T_base, F, sign, offset, T_last_flange, lower, upper,
-                       velocity, stiffness, ssrc, meshes, opw, where)
-
+        meshes.append(Mesh(schema.string(m, "link", mw, mp.stem), body, mp, L))
+    try:
+        return make_robot(name, joints, T_base, F, sign, offset, T_last, lower, upper,
+                          velocity, stiffness, ssrc, meshes, opw, where)
+    except InputError as exc:
+        msg = str(exc)
+        if msg.startswith("opw:"):
+            msg = f"[opw] and [chain] disagree: {msg[5:]}"
+        raise InputError(msg if msg.startswith(where) else f"{where}: {msg}") from None

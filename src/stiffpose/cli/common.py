@@ -1,0 +1,162 @@
+"""What every command shares: options, error → exit-code mapping, argument parsing, checked
+output paths, and writing results (JSON first, atomically; figures after)."""
+
+from __future__ import annotations
+
+import functools
+import os
+import sys
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+import typer
+from rich.console import Console
+from rich.markup import escape
+
+from stiffpose import frames
+from stiffpose.errors import InfeasibleError, InputError, SolverError, StiffposeError
+from stiffpose.io.files import dumps, write_atomic
+from stiffpose.status import EXIT_INPUT, EXIT_SOLVER, Status
+
+out = Console(markup=False, width=None if sys.stdout.isatty() else 150)
+err = Console(stderr=True)
+
+JSON = typer.Option(False, "--json", help="Print one JSON object on stdout instead of tables.")
+OUT = typer.Option(None, "--out", help="Folder for result files: result.json first (atomically), then figures.")
+ROBOT = typer.Option("fanuc_m10ia", "--robot", help="Bundled robot name, robot .toml or .urdf path.")
+DEG = typer.Option(False, "--deg", help="Angles in degrees (input and output); radians otherwise.")
+QARG = typer.Argument(..., help="Joint angles q1,…,q6 (URDF convention), in radians unless --deg.")
+TOOL_XYZ = typer.Option(None, help="TCP position in tool0 [m], x,y,z.")
+TOOL_RPY = typer.Option(None, help="TCP roll,pitch,yaw in tool0 [rad] (degrees with --deg).")
+FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
+
+
+def _say(kind: str, style: str, exc) -> None:
+    err.print(f"[bold {style}]{kind}:[/] {escape(str(exc))}", markup=True, highlight=False, soft_wrap=True)
+
+
+def guarded(fn):
+    """Map errors to exit codes: 2 bad input (or a path that cannot be written), 1 infeasible,
+    3 solver failure.  A user's mistake never prints a traceback."""
+    @functools.wraps(fn)
+    def wrapper(*a, **kw):
+        try:
+            return fn(*a, **kw)
+        except InputError as exc:
+            _say("error", "red", exc)
+            raise typer.Exit(EXIT_INPUT)
+        except InfeasibleError as exc:
+            _say("infeasible", "yellow", exc)
+            raise typer.Exit(1)
+        except (SolverError, StiffposeError) as exc:
+            _say("solver failure", "red", exc)
+            raise typer.Exit(EXIT_SOLVER)
+        except OSError as exc:
+            _say("error", "red", f"{exc.filename or ''}: {exc.strerror or exc}")
+            raise typer.Exit(EXIT_INPUT)
+        except MemoryError:
+            _say("error", "red", "out of memory: ask for less (fewer samples, a coarser grid)")
+            raise typer.Exit(EXIT_INPUT)
+    return wrapper
+
+
+def parse_vec(text: str, n: int, name: str) -> np.ndarray:
+    """``"1,2,3"`` → array of ``n`` finite numbers; errors name the option."""
+    parts = [p for p in str(text).replace(" ", "").split(",") if p != ""]
+    try:
+        v = np.array([float(p) for p in parts])
+    except ValueError:
+        raise InputError(f"{name}: expected {n} comma-separated numbers, got {text!r}") from None
+    if v.shape != (n,):
+        raise InputError(f"{name}: expected {n} comma-separated numbers, got {len(v)} in {text!r}")
+    if not np.all(np.isfinite(v)) or np.abs(v).max(initial=0) > 1e12:
+        raise InputError(f"{name}: expected finite numbers of magnitude ≤ 1e12, got {text!r}")
+    return v
+
+
+def positive(value: Optional[int], name: str) -> Optional[int]:
+    """An optional count that must be ≥ 1."""
+    if value is not None and value < 1:
+        raise InputError(f"{name}: expected a positive integer, got {value}")
+    return value
+
+
+def robot_from(name: str, tool_xyz: Optional[str], tool_rpy: Optional[str], deg: bool):
+    from stiffpose.robot import load_robot
+    r = load_robot(name)
+    if tool_xyz or tool_rpy:
+        xyz = parse_vec(tool_xyz or "0,0,0", 3, "--tool-xyz")
+        rpy = parse_vec(tool_rpy or "0,0,0", 3, "--tool-rpy")
+        r = r.with_tool(frames.xyz_rpy_to_transform(xyz, np.deg2rad(rpy) if deg else rpy))
+    return r
+
+
+def _writable_folder(p: Path, what: str) -> None:
+    a = p
+    while not a.exists():
+        a = a.parent
+    if not a.is_dir():
+        raise InputError(f"{what} {p}: {a} is a file, not a folder")
+    if not os.access(a, os.W_OK | os.X_OK):
+        raise InputError(f"{what} {p}: cannot write into {a} (permission denied)")
+
+
+def out_dir(path: Optional[Path], name: str = "--out") -> Optional[Path]:
+    """Check an output folder before any work: not empty, not a file, writable."""
+    if path is None:
+        return None
+    if str(path).strip() == "":
+        raise InputError(f"{name}: expected a folder, got an empty path")
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise InputError(f"{name} {p}: exists and is not a folder")
+    _writable_folder(p, name)
+    return p
+
+
+def out_file(path: Optional[Path], name: str, suffixes=FIGURE_SUFFIXES) -> Optional[Path]:
+    """Check an output file before any work: a known suffix, not a folder, writable parent."""
+    if path is None:
+        return None
+    p = Path(path)
+    if str(path).strip() == "" or p.is_dir():
+        raise InputError(f"{name} {p}: expected a file name, got a folder")
+    if suffixes and p.suffix.lower() not in suffixes:
+        raise InputError(f"{name} {p}: expected a file ending in {', '.join(suffixes)}, got {p.suffix or 'no suffix'!r}")
+    _writable_folder(p.parent, name)
+    return p
+
+
+def emit(result: dict, as_json: bool, folder: Optional[Path], name: str = "result.json") -> None:
+    """Write the result (atomically) to ``folder`` and/or print it as JSON."""
+    text = dumps(result)
+    if folder is not None:
+        write_atomic(Path(folder) / name, text + "\n")
+    if as_json:
+        sys.stdout.write(text + "\n")
+
+
+def finish(result, as_json: bool, folder: Optional[Path], figures: bool = True) -> None:
+    """The end of every command that has a :class:`~stiffpose.problems.Result`: result.json first,
+    then the figures, then the tables; the exit code from the status."""
+    d = result.to_dict()
+    if folder is not None:
+        emit(d, False, folder)                      # the answer is safe before any figure is drawn
+    written = result.figures(folder) if folder is not None and figures else []
+    if written:
+        d["figures"] = [str(w) for w in written]
+        emit(d, False, folder)
+    if as_json:
+        sys.stdout.write(dumps(d) + "\n")
+    if not as_json:
+        for t in result.tables():
+            out.print(t)
+        if folder is not None:
+            out.print(f"wrote {Path(folder) / 'result.json'}" + "".join(f", {w}" for w in written))
+    st = result.status
+    if st is Status.INFEASIBLE:
+        raise InfeasibleError(result.reason or "no feasible answer")
+    if st is Status.ERROR:
+        raise SolverError(result.reason or "solver failure")
+

@@ -1,0 +1,85 @@
+"""``solve`` (any problem file, through the registry), ``posture`` and ``place``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from stiffpose.cli.common import JSON, OUT, finish, out_dir, out_file, parse_vec, positive
+from stiffpose.errors import InputError
+
+
+def solve(problem: str = typer.Argument(..., help="A problem file, or a bundled problem's name (drill_posture)."),
+          workers: Optional[int] = typer.Option(None, help="Worker processes where the kind uses them "
+                                                          "(placement; default all cores)."),
+          json: bool = JSON, out_dir_: Optional[Path] = OUT):
+    """Run any problem file (kind = posture | placement | kinematics | identification | zone | workspace).
+
+    Writes result.json and the kind's figures to --out (default out/<problem name>/).
+    """
+    from stiffpose.problems import load_problem
+    positive(workers, "--workers")
+    p = load_problem(problem)
+    folder = out_dir(out_dir_ if out_dir_ is not None else Path("out") / p.name)
+    opts = {"workers": workers} if workers is not None else {}
+    finish(p.solve(progress=not json, **opts), json, folder)
+
+
+def posture(hole: Optional[str] = typer.Option(None, help="Hole point x,y,z in world [m]."),
+            holes: Optional[Path] = typer.Option(None, help="Or a hole list CSV: name, x, y, z[, nx, ny, nz]"
+                                                            "[, thrust, torque]."),
+            scenario: Optional[Path] = typer.Option(None, help="Cell file (default: the bundled drilling cell)."),
+            axis: Optional[str] = typer.Option(None, help="Drilling axis nx,ny,nz (into the material); "
+                                                          "omit to let the planner choose."),
+            thrust: float = typer.Option(250.0, help="Thrust [N]."),
+            torque: float = typer.Option(0.0, help="Drilling torque [N·m]."),
+            objective: str = typer.Option("norm", help="norm | lateral | worst_case"),
+            tilt: float = typer.Option(0.0, help="Tilt tolerance cone around --axis [deg]."),
+            json: bool = JSON, out_dir_: Optional[Path] = OUT):
+    """Plan the least-deflection drilling posture for one hole or a hole list."""
+    from stiffpose.io.paths import data_root
+    from stiffpose.planning.holes import read_holes
+    from stiffpose.planning.posture import Hole
+    from stiffpose.problems.posture import PostureProblem
+    from stiffpose.scenario import load_scenario
+    folder = out_dir(out_dir_)
+    if (hole is None) == (holes is None):
+        raise InputError("--hole / --holes: give one hole point (--hole x,y,z) or a hole CSV (--holes FILE)")
+    if tilt and not axis and holes is None:
+        raise InputError("--tilt: a tilt cone is around the hole axis; give --axis too (without an axis the "
+                         "direction is free anyway)")
+    sc = load_scenario(scenario or data_root() / "scenarios/cells/m10ia_drilling_cell.toml")
+    ax = parse_vec(axis, 3, "--axis") if axis else None
+    if holes is not None:
+        hl = read_holes(holes, {"thrust": thrust, "torque": torque, **({"axis": ax} if ax is not None else {})})
+        name = f"{sc.name}: postures for {holes}"
+    else:
+        hl = [Hole(parse_vec(hole, 3, "--hole"), ax, thrust=thrust, torque=torque, name="hole")]
+        name = f"{sc.name}: posture for {hl[0].point.tolist()}"
+    prob = PostureProblem(Path(holes or "posture"), name, scenario=sc, holes=tuple(hl), objective=objective,
+                          tilt_deg=tilt)
+    res = prob.solve(progress=not json and len(hl) > 1)
+    finish(type(res)(res.status, res.reason, res.notes, results=res.results, title=name), json, folder,
+           figures=holes is not None)
+
+
+def place(problem: str = typer.Argument(..., help="A placement problem file (or bundled name)."),
+          plot: Optional[Path] = typer.Option(None, help="Floor heat map to write (.png, .pdf or .svg)."),
+          workers: Optional[int] = typer.Option(None, help="Worker processes (default: all cores)."),
+          json: bool = JSON, out_dir_: Optional[Path] = OUT):
+    """Place the worktable so the whole hole pattern is drilled with the least predicted deflection."""
+    from stiffpose.problems import load_problem
+    from stiffpose.problems.placement import PlacementJob
+    folder = out_dir(out_dir_)
+    plot = out_file(plot, "--plot")
+    positive(workers, "--workers")
+    p = load_problem(problem)
+    if not isinstance(p, PlacementJob):
+        raise InputError(f"{problem}: kind: expected 'placement' for stiffpose place, got {p.KIND!r}")
+    res = p.solve(progress=not json, workers=workers)
+    finish(res, json, folder, figures=False)
+    if plot is not None:
+        from stiffpose.output.plots import plot_placement
+        plot_placement(p.spec, res.placement, plot, title=f"{p.spec.name}: worktable placement")

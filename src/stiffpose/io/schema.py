@@ -1,0 +1,174 @@
+"""One validation mechanism for every file kind: TOML tables and CSV columns.
+
+A loader says which keys (or columns) a table has, which are required, and
+what each holds; anything else is an error that names the file, the key and
+what was expected, with a "did you mean" when a known key is close.  No
+default is ever silently substituted for a value that is present but wrong.
+
+>>> fields({"objectve": "worst_case"}, "p.toml", required=(), optional=("objective", "tilt_deg"))
+Traceback (most recent call last):
+...
+stiffpose.errors.InputError: p.toml: unknown key 'objectve' (did you mean 'objective'?); expected objective, tilt_deg
+>>> number({"thrust": 900}, "thrust", "p.toml: defaults", positive=True)
+900.0
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+
+import numpy as np
+
+from stiffpose.errors import InputError
+from stiffpose.io.units import factor
+
+#: marks a required value (no default)
+REQUIRED = object()
+#: the largest magnitude a file may give for a physical quantity (SI); beyond it arithmetic overflows
+MAX_MAGNITUDE = 1e12
+
+
+def suggest(word: str, known) -> str:
+    """`` (did you mean 'x'?)`` for the closest known name, or ``""``."""
+    close = difflib.get_close_matches(str(word).lower(), [str(k).lower() for k in known], n=1, cutoff=0.6)
+    if not close:
+        return ""
+    orig = next(k for k in known if str(k).lower() == close[0])
+    return f" (did you mean '{orig}'?)"
+
+
+def fields(d, where: str, required=(), optional=(), what: str = "key") -> dict:
+    """Check that ``d`` is a table holding every ``required`` key and nothing unknown."""
+    if not isinstance(d, dict):
+        raise InputError(f"{where}: expected a table, got {_show(d)}")
+    known = tuple(required) + tuple(optional)
+    for k in d:
+        if k not in known:
+            raise InputError(f"{where}: unknown {what} '{k}'{suggest(k, known)}; expected {', '.join(known)}")
+    missing = [k for k in required if k not in d]
+    if missing:
+        raise InputError(f"{where}: missing {what}{'s' if len(missing) > 1 else ''} "
+                         + ", ".join(f"'{k}'" for k in missing))
+    return d
+
+
+def table(d: dict, key: str, where: str, required: bool = False) -> dict:
+    """A sub-table ``[key]`` (``{}`` when absent and not required)."""
+    if key not in d:
+        if required:
+            raise InputError(f"{where}: missing table [{key}]")
+        return {}
+    v = d[key]
+    if not isinstance(v, dict):
+        raise InputError(f"{where}: [{key}]: expected a table, got {_show(v)}")
+    return v
+
+
+def tables(d: dict, key: str, where: str) -> list:
+    """An array of tables ``[[key]]`` (``[]`` when absent)."""
+    v = d.get(key, [])
+    if not isinstance(v, list) or not all(isinstance(t, dict) for t in v):
+        raise InputError(f"{where}: {key}: expected an array of tables [[{key}]], got {_show(v)}")
+    return v
+
+
+def _show(v) -> str:
+    s = repr(v)
+    return s if len(s) <= 60 else s[:57] + "…"
+
+
+def _where(where: str, key: str) -> str:
+    """``file: section.key`` inside a section, ``file: key`` at the top."""
+    return f"{where}.{key}" if ": " in where else f"{where}: {key}"
+
+
+def number(d: dict, key: str, where: str, default=REQUIRED, *, positive: bool = False,
+           nonneg: bool = False, lo: float | None = None, hi: float | None = None) -> float:
+    """A finite number within bounds (``lo``/``hi`` inclusive)."""
+    w = _where(where, key)
+    if key not in d:
+        if default is REQUIRED:
+            raise InputError(f"{where}: missing key '{key}' (a number)")
+        return default
+    v = d[key]
+    if not isinstance(v, (int, float)) or isinstance(v, bool):
+        raise InputError(f"{w}: expected a number, got {_show(v)}")
+    v = float(v)
+    if not math.isfinite(v) or abs(v) > MAX_MAGNITUDE:
+        raise InputError(f"{w}: expected a finite number of magnitude ≤ {MAX_MAGNITUDE:g}, got {_show(d[key])}")
+    if positive and v <= 0:
+        raise InputError(f"{w}: expected a positive number, got {_show(d[key])}")
+    if nonneg and v < 0:
+        raise InputError(f"{w}: expected a number ≥ 0, got {_show(d[key])}")
+    if lo is not None and v < lo or hi is not None and v > hi:
+        raise InputError(f"{w}: expected a number in [{lo if lo is not None else '-inf'}, "
+                         f"{hi if hi is not None else 'inf'}], got {_show(d[key])}")
+    return v
+
+
+def integer(d: dict, key: str, where: str, default=REQUIRED, *, lo: int | None = None,
+            hi: int | None = None) -> int:
+    """An integer within bounds (``hi`` bounds the work a file can ask for)."""
+    w = _where(where, key)
+    if key not in d:
+        if default is REQUIRED:
+            raise InputError(f"{where}: missing key '{key}' (an integer)")
+        return default
+    v = d[key]
+    if not isinstance(v, int) or isinstance(v, bool):
+        raise InputError(f"{w}: expected an integer, got {_show(v)}")
+    if lo is not None and v < lo or hi is not None and v > hi:
+        raise InputError(f"{w}: expected an integer in [{lo if lo is not None else '-inf'}, "
+                         f"{hi if hi is not None else 'inf'}], got {_show(v)}")
+    return v
+
+
+def string(d: dict, key: str, where: str, default=REQUIRED, choices=None) -> str:
+    """A string, one of ``choices`` if given."""
+    w = _where(where, key)
+    if key not in d:
+        if default is REQUIRED:
+            raise InputError(f"{where}: missing key '{key}'" + (f" ({' | '.join(choices)})" if choices else ""))
+        return default
+    v = d[key]
+    if not isinstance(v, str):
+        raise InputError(f"{w}: expected a string, got {_show(v)}")
+    if choices is not None and v not in choices:
+        raise InputError(f"{w}: expected one of {', '.join(choices)}, got {v!r}{suggest(v, choices)}")
+    return v
+
+
+def numbers(d: dict, key: str, where: str, n: int | None = None, default=REQUIRED) -> np.ndarray:
+    """A list of finite numbers (``n`` of them if given)."""
+    w = _where(where, key)
+    if key not in d:
+        if default is REQUIRED:
+            raise InputError(f"{where}: missing key '{key}'" + (f" ({n} numbers)" if n else " (a list of numbers)"))
+        return np.asarray(default, float)
+    v = d[key]
+    if not isinstance(v, list) or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
+        raise InputError(f"{w}: expected a list of numbers, got {_show(v)}")
+    if n is not None and len(v) != n:
+        raise InputError(f"{w}: expected {n} numbers, got {len(v)}")
+    a = np.asarray(v, float)
+    if not np.all(np.isfinite(a)) or np.any(np.abs(a) > MAX_MAGNITUDE):
+        raise InputError(f"{w}: expected finite numbers of magnitude ≤ {MAX_MAGNITUDE:g}, got {_show(v)}")
+    return a
+
+
+def unit(d: dict, key: str, where: str, dimension: str, default: str) -> float:
+    """The SI factor of a unit key (``length_unit = "mm"``), checked against its dimension."""
+    if key not in d:
+        return factor(default, _where(where, key), dimension)
+    return factor(d[key], _where(where, key), dimension)
+
+
+def columns(cols, where: str, required=(), optional=()) -> None:
+    """CSV header check: no duplicates, nothing unknown, every required column present."""
+    seen = set()
+    for c in cols:
+        if c in seen:
+            raise InputError(f"{where}: column '{c}' appears twice; each column once")
+        seen.add(c)
+    fields(dict.fromkeys(cols), where, required, optional, what="column")

@@ -1,0 +1,106 @@
+"""``kind = "placement"``: place the worktable so the whole hole pattern is drilled stiffest.
+
+Keys: ``scenario``, ``[worktable] size``, ``[defaults]``, ``[[holes]]`` (in the
+table-top frame), ``[search]`` (x, y, yaw ranges, objective, samples, refine_starts,
+refine_steps, map_steps, posture_objective).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from stiffpose.errors import InputError
+from stiffpose.io import schema
+from stiffpose.planning.holes import hole_from_table
+from stiffpose.planning.placement import PlacementProblem, PlacementResult, place_worktable
+from stiffpose.problems.base import Problem, Result
+from stiffpose.problems.common import hole_defaults, kv_table, scenario_of
+from stiffpose.problems.posture import OBJECTIVES, posture_table
+from stiffpose.status import Status
+
+KIND = "placement"
+KEYS = ("scenario", "worktable", "defaults", "holes", "search")
+SEARCH_KEYS = ("x", "y", "yaw", "objective", "samples", "refine_starts", "refine_steps", "map_steps",
+               "posture_objective")
+#: bounds on the work one file may ask for (each sample plans every hole)
+MAX_SAMPLES = 100_000
+MAX_STEPS = 200
+
+
+@dataclass(frozen=True, eq=False)
+class PlacementOutcome(Result):
+    """The placement and its problem (``placement``: the :class:`PlacementResult`)."""
+
+    placement: PlacementResult = None
+    spec: PlacementProblem = None
+
+    def to_dict(self) -> dict:
+        return {"kind": KIND, **self.placement.to_dict(), "notes": list(self.notes)}
+
+    def tables(self) -> list:
+        r, p = self.placement, self.spec
+        if r.status is not Status.OPTIMAL:
+            return []
+        x, y, yaw = r.pose
+        nv = r.naive.get("objective_m")
+        rows = [("table centre x, y [m]", f"{x:.3f}, {y:.3f}"), ("table yaw [deg]", f"{np.rad2deg(yaw):.1f}"),
+                (f"{p.objective} predicted deflection [µm]", f"{r.objective * 1e6:.2f}"),
+                ("naive placement [µm]", "–" if not nv else f"{nv * 1e6:.2f}"),
+                ("gain over naive", "–" if not nv else f"{100 * (1 - r.objective / nv):.1f} %"),
+                ("placements evaluated", str(r.evaluations))]
+        return [kv_table(f"{p.name}: worktable placement", rows),
+                posture_table(list(r.holes), f"{p.name}: hole postures at the chosen placement")]
+
+    def figures(self, out_dir: Path) -> list[Path]:
+        if self.placement.status is not Status.OPTIMAL:
+            return []
+        from stiffpose.output.plots import plot_placement
+        return [plot_placement(self.spec, self.placement, Path(out_dir) / "floor.png",
+                               title=f"{self.spec.name}: worktable placement")]
+
+
+@dataclass(frozen=True, eq=False)
+class PlacementJob(Problem):
+    """A placement problem file (``spec``: the :class:`PlacementProblem` the planner takes)."""
+
+    spec: PlacementProblem = None
+    KIND = KIND
+
+    def solve(self, progress: bool = False, workers: int | None = None, **options) -> PlacementOutcome:
+        r = place_worktable(self.spec, progress=progress, workers=workers, **options)
+        return PlacementOutcome(r.status, r.reason, placement=r, spec=self.spec)
+
+
+def load(doc: dict, path) -> PlacementJob:
+    where = str(path)
+    schema.fields(doc, where, ("scenario", "worktable", "holes", "search"), Problem.COMMON_KEYS + KEYS)
+    scene = scenario_of(doc, path)
+    wt = schema.fields(schema.table(doc, "worktable", where, required=True), f"{where}: worktable", ("size",))
+    size = schema.numbers(wt, "size", f"{where}: worktable", 3)
+    if np.any(size <= 0):
+        raise InputError(f"{where}: worktable.size: expected 3 positive sizes [m], got {size.tolist()}")
+    defaults = hole_defaults(doc, where)
+    tbl = schema.tables(doc, "holes", where)
+    if not tbl:
+        raise InputError(f"{where}: holes: expected a non-empty array of tables [[holes]]")
+    holes = tuple(hole_from_table(t, f"{where}: holes[{i}]", defaults, name=f"hole {i + 1}")
+                  for i, t in enumerate(tbl))
+    sw = f"{where}: search"
+    s = schema.fields(schema.table(doc, "search", where, required=True), sw, ("x", "y", "yaw"), SEARCH_KEYS[3:])
+    rng = {}
+    for k in ("x", "y", "yaw"):
+        v = schema.numbers(s, k, sw, 2)
+        if not v[0] <= v[1]:
+            raise InputError(f"{sw}.{k}: expected [low, high] with low ≤ high, got {v.tolist()}")
+        rng[k] = v
+    ints = {k: schema.integer(s, k, sw, dv, lo=lo, hi=hi) for k, dv, lo, hi in (
+        ("samples", 64, 4, MAX_SAMPLES), ("refine_starts", 3, 0, 100), ("refine_steps", 4, 0, MAX_STEPS),
+        ("map_steps", 9, 0, MAX_STEPS))}
+    spec = PlacementProblem(scene, size, holes, rng["x"], rng["y"], rng["yaw"],
+                            schema.string(s, "objective", sw, "max", ("max", "mean")), ints["samples"],
+                            ints["refine_starts"], ints["refine_steps"], ints["map_steps"],
+                            schema.string(s, "posture_objective", sw, "norm", OBJECTIVES), where, Path(where).stem)
+    return PlacementJob(path, path.stem, spec=spec)

@@ -1,0 +1,113 @@
+"""``kind = "posture"``: the least-deflection drilling posture of each listed hole.
+
+Keys: ``scenario`` (cell file), ``objective`` (norm | lateral | worst_case),
+``tilt_deg`` (tolerance cone), ``length_unit`` (of hole points), ``[defaults]``
+(thrust, torque, axis for holes that do not give them), ``[[holes]]`` and/or
+``holes_csv``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from rich.table import Table
+
+from stiffpose.errors import InputError
+from stiffpose.io import schema
+from stiffpose.io.tomlfile import resolve
+from stiffpose.planning.holes import hole_from_table, read_holes
+from stiffpose.planning.posture import plan_postures
+from stiffpose.problems.base import Problem, Result
+from stiffpose.problems.common import fmt, hole_defaults, scenario_of
+from stiffpose.status import Status, worst
+
+KIND = "posture"
+KEYS = ("scenario", "objective", "tilt_deg", "length_unit", "defaults", "holes", "holes_csv")
+OBJECTIVES = ("norm", "lateral", "worst_case")
+
+
+def posture_table(results, title: str) -> Table:
+    """One row per hole: status, branch, γ, q, the load, the deflection and its gains, clearance."""
+    t = Table(title=title)
+    for c, j in (("hole", "left"), ("status", "left"), ("branch", "left"), ("γ [deg]", "right"),
+                 ("q [deg]", "left"), ("load F [N], M [N·m]", "right"), ("deflection [µm]", "right"),
+                 ("vs fixed γ", "right"), ("vs 20° search", "right"), ("clearance [mm]", "right"),
+                 ("closest pair", "left")):
+        t.add_column(c, justify=j)
+
+    def pct(g):
+        return "–" if g is None else f"{100 * g + 0.0:+.1f} %" if abs(g) >= 5e-4 else "0.0 %"
+
+    for r in results:
+        load = f"{fmt(r.hole.thrust, '.0f')}, {fmt(r.hole.torque, '.1f')}"
+        if r.status is not Status.OPTIMAL:
+            t.add_row(r.hole.name, r.status.value, r.reason, "", "", load, "", "", "", "", "")
+            continue
+        t.add_row(r.hole.name, r.status.value, r.branch_name, fmt(np.rad2deg(r.gamma), ".1f"),
+                  " ".join(fmt(v, ".0f") for v in np.rad2deg(r.q)), load, f"{r.objective * 1e6:.2f}",
+                  pct(r.gain("fixed_gamma")), pct(r.gain("coarse_20deg")), f"{r.clearance * 1e3:.1f}",
+                  " ↔ ".join(r.closest))
+    t.caption = ("load: thrust along the drilling axis and torque about it; vs …: reduction of the predicted "
+                 "deflection against that baseline")
+    return t
+
+
+@dataclass(frozen=True, eq=False)
+class PostureBatch(Result):
+    """Planned postures of a hole list (``results``: one PostureResult per hole, in order)."""
+
+    results: tuple = ()
+    title: str = ""
+
+    def to_dict(self) -> dict:
+        return {"kind": KIND, **super().to_dict(), "holes": [r.to_dict() for r in self.results]}
+
+    def tables(self) -> list:
+        if len(self.results) > 200:
+            ok = [r for r in self.results if r.status is Status.OPTIMAL]
+            d = np.array([r.objective for r in ok]) * 1e6
+            rows = [("holes", str(len(self.results))), ("planned", str(len(ok)))]
+            if len(ok):
+                rows += [("deflection median [µm]", f"{np.median(d):.2f}"), ("deflection max [µm]", f"{d.max():.2f}")]
+            from stiffpose.problems.common import kv_table
+            return [kv_table(f"{self.title} (summary; every hole is in result.json)", rows)]
+        return [posture_table(self.results, self.title)]
+
+    def figures(self, out_dir: Path) -> list[Path]:
+        from stiffpose.output.plots import plot_postures
+        return [plot_postures(list(self.results), Path(out_dir) / "postures.png", title=self.title)]
+
+
+@dataclass(frozen=True, eq=False)
+class PostureProblem(Problem):
+    scenario: object = None
+    holes: tuple = ()
+    objective: str = "norm"
+    tilt_deg: float = 0.0
+    KIND = KIND
+
+    def solve(self, progress: bool = False, **options) -> PostureBatch:
+        rs = tuple(plan_postures(self.scenario, self.holes, objective=self.objective, tilt_deg=self.tilt_deg,
+                                 progress=progress, **options))
+        bad = [f"{r.hole.name or 'hole'}: {r.reason}" for r in rs if r.status is not Status.OPTIMAL]
+        return PostureBatch(worst(r.status for r in rs), ("no feasible posture for " + "; ".join(bad)) if bad else "",
+                            results=rs, title=f"{self.name}: {self.scenario.name}")
+
+
+def load(doc: dict, path) -> PostureProblem:
+    where = str(path)
+    schema.fields(doc, where, ("scenario",), Problem.COMMON_KEYS + KEYS)
+    scene = scenario_of(doc, path)
+    lu = schema.unit(doc, "length_unit", where, "length", "m")
+    defaults = hole_defaults(doc, where)
+    holes = [hole_from_table(t, f"{where}: holes[{i}]", defaults, lu, name=f"hole {i + 1}")
+             for i, t in enumerate(schema.tables(doc, "holes", where))]
+    if "holes_csv" in doc:
+        holes += read_holes(resolve(path, schema.string(doc, "holes_csv", where), f"{where}: holes_csv"), defaults)
+    if not holes:
+        raise InputError(f"{where}: no holes: give [[holes]] tables or holes_csv = \"file.csv\"")
+    return PostureProblem(path, path.stem, scenario=scene, holes=tuple(holes),
+                          objective=schema.string(doc, "objective", where, "norm", OBJECTIVES),
+                          tilt_deg=schema.number(doc, "tilt_deg", where, 0.0, lo=0.0, hi=90.0))
