@@ -23,22 +23,18 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from stiffpose.checks import check_positive
-from stiffpose.errors import InputError, SolverError
+from stiffpose.errors import InputError
 from stiffpose.status import Status
 from stiffpose.identification.io import Measurements
 from stiffpose.identification.model import observation_matrix
-from stiffpose.threadlocal import per_thread
+from stiffpose.identification.solvers import QP_SOLVERS, RANK_RCOND, gcv_lambda, solve_bounded_ls, svd_covariance
 
 METHODS = ("mp", "wls", "bounded", "ridge")
-#: the QP solvers of bounded / ridge, in order of preference (cvxpy names)
-QP_SOLVERS = ("CLARABEL", "OSQP")
 #: σ assumed when measurements carry none: 0.1 mm and 1 mrad
 DEFAULT_SIGMA = (1e-4, 1e-3)
 Z95 = 1.959963984540054
 #: a joint is identifiable when its 95 % half-interval is below this fraction of the prior
 IDENTIFIABLE_REL = 0.5
-#: singular values of the scaled B̃ below this fraction of the largest count as zero (rank)
-RANK_RCOND = 1e-9
 #: a joint whose unit vector has more than this norm in the null space of B̃ is unidentifiable
 NULL_LEAK = 1e-3
 
@@ -114,85 +110,6 @@ def excitation(Bt: np.ndarray, rcond: float = RANK_RCOND):
     return rank, np.sqrt(np.clip(1.0 - seen, 0.0, 1.0))
 
 
-def _svd_cov(B: np.ndarray, lam: float = 0.0, rcond: float = RANK_RCOND):
-    """Diagonal of (BᵀB + λI)⁻¹ (inf along directions B cannot see) and cond(B)."""
-    U, s, Vt = np.linalg.svd(B, full_matrices=False)
-    d = s * s + lam
-    tiny = d <= (rcond * s.max(initial=0.0)) ** 2 if lam == 0.0 else np.zeros_like(d, dtype=bool)
-    inv = np.where(tiny, np.inf, 1.0 / np.where(tiny, 1.0, d))
-    V2 = Vt.T ** 2
-    with np.errstate(invalid="ignore"):
-        var = np.where(V2 > 1e-24, V2 * inv, 0.0).sum(axis=1)
-    smin = s.min(initial=0.0)
-    cond = float(s.max() / smin) if smin > 0 else float("inf")
-    return var, cond
-
-
-def _gcv_lambda(Bt: np.ndarray, y: np.ndarray, grid=None) -> float:
-    """λ minimising the generalised cross-validation score of the ridge toward the prior."""
-    grid = np.logspace(-10, 10, 201) if grid is None else grid
-    U, s, _ = np.linalg.svd(Bt, full_matrices=False)
-    N = Bt.shape[0]
-    uy = U.T @ y
-    base = float(y @ y - uy @ uy)
-    s2 = s[None, :] ** 2
-    f = grid[:, None] / (s2 + grid[:, None])
-    rss = np.maximum(base + ((f * uy[None, :]) ** 2).sum(axis=1), 0.0)
-    dof = N - (s2 / (s2 + grid[:, None])).sum(axis=1)
-    score = N * rss / np.maximum(dof, 1e-12) ** 2
-    return float(grid[int(np.argmin(score))])
-
-
-@per_thread(maxsize=32)
-def _qp(N: int, n: int):
-    """A cvxpy problem for ``N`` rows and ``n`` compliances, built once per shape and thread and
-    re-solved with new Parameter values (Parameters are mutable: never shared between threads)."""
-    import cvxpy as cp
-    z = cp.Variable(n)
-    Bp = cp.Parameter((N, n))
-    cp_ = cp.Parameter(N)
-    lam = cp.Parameter(nonneg=True)
-    lo = cp.Parameter(n)
-    hi = cp.Parameter(n)
-    obj = cp.sum_squares(Bp @ z - cp_) + lam * cp.sum_squares(z - 1.0)
-    prob = cp.Problem(cp.Minimize(obj), [z >= lo, z <= hi])
-    # one throw-away solve: cvxpy's first solve canonicalises from scratch and rounds
-    # differently from the cached re-solves, so without it an answer would depend on
-    # whether this thread had solved a problem of this shape before
-    Bp.value, cp_.value, lam.value = np.eye(N, n), np.ones(N), 0.0
-    lo.value, hi.value = np.full(n, 0.5), np.full(n, 2.0)
-    try:
-        prob.solve(solver=cp.CLARABEL)
-    except cp.error.SolverError:  # pragma: no cover - the real solve reports solver trouble
-        pass
-    return prob, z, Bp, cp_, lam, lo, hi
-
-
-def _solve_qp(Bt, ct, lam, lo, hi):
-    """Bounded (ridge) least squares; Clarabel first, OSQP second. Returns (z, solver, notes)."""
-    import cvxpy as cp
-    prob, z, Bp, cpar, lp, lop, hip = _qp(*Bt.shape)
-    # normalise the objective so solver tolerances are meaningful
-    scale = max(float(np.abs(Bt).max(initial=0.0)), 1e-300)
-    Bp.value, cpar.value = Bt / scale, ct / scale
-    lp.value = lam / scale ** 2
-    lop.value, hip.value = lo, hi
-    notes = []
-    for solver, opts in ((QP_SOLVERS[0], {}), (QP_SOLVERS[1], {"eps_abs": 1e-10, "eps_rel": 1e-10,
-                                                       "max_iter": 200000, "polishing": True})):
-        try:
-            prob.solve(solver=solver, **opts)
-        except (cp.error.SolverError, ValueError) as exc:
-            notes.append(f"{solver} failed: {exc}")
-            continue
-        if prob.status in ("optimal", "optimal_inaccurate") and z.value is not None:
-            if prob.status == "optimal_inaccurate":
-                notes.append(f"{solver}: optimal_inaccurate")
-            return np.clip(z.value, lo, hi), solver.lower(), notes
-        notes.append(f"{solver} returned status {prob.status}")
-    raise SolverError("identify: both Clarabel and OSQP failed: " + "; ".join(notes))
-
-
 def _bootstrap_ci(A, meas, w, xp, kp, method, lam, lo, hi, reps, g):
     """Percentile 95 % intervals on k from pose-resampled re-solves."""
     m, rows, n = A.shape
@@ -202,7 +119,7 @@ def _bootstrap_ci(A, meas, w, xp, kp, method, lam, lo, hi, reps, g):
         idx = g.integers(0, m, m)
         Bt = (A[idx] * Wm[idx][..., None]).reshape(-1, n) * xp
         ct = (meas.deflection[idx] * Wm[idx]).reshape(-1)
-        z, _, _ = _solve_qp(Bt, ct, 0.0 if method == "bounded" else min(lam, 1e12), lo, hi)
+        z, _, _ = solve_bounded_ls(Bt, ct, 0.0 if method == "bounded" else min(lam, 1e12), lo, hi)
         ks[b] = kp / z
     return np.stack([np.quantile(ks, 0.025, axis=0), np.quantile(ks, 0.975, axis=0)], axis=-1)
 
@@ -309,7 +226,7 @@ def identify(meas: Measurements, robot, method: str = "bounded", prior=None,
     s2 = s2_of(z_ls)
     info_var = np.full(n, np.inf)
     if free.size:
-        info_var[free] = _svd_cov(Bt[:, free])[0] * s2
+        info_var[free] = svd_covariance(Bt[:, free])[0] * s2
     identifiable = seen & (Z95 * np.sqrt(info_var) < IDENTIFIABLE_REL)
     held = ~identifiable                      # bounded / ridge hold these at the prior
     lo_v = np.where(held, 1.0, lo_r)
@@ -325,22 +242,22 @@ def identify(meas: Measurements, robot, method: str = "bounded", prior=None,
         solver = "numpy-pinv"
         rr = B @ x - c
         with np.errstate(invalid="ignore"):
-            zvar = np.nan_to_num(_svd_cov(B)[0] * (np.inf if dof <= 0 else float(rr @ rr) / dof) / xp ** 2,
+            zvar = np.nan_to_num(svd_covariance(B)[0] * (np.inf if dof <= 0 else float(rr @ rr) / dof) / xp ** 2,
                                  nan=np.inf)
     elif method == "wls":
         z, zvar, solver = z_ls, info_var, "numpy-lstsq"
     elif method == "bounded":
-        z, solver, nts = _solve_qp(Bt, ct, 0.0, lo_v, hi_v)
+        z, solver, nts = solve_bounded_ls(Bt, ct, 0.0, lo_v, hi_v)
         notes += nts
         if ident.size:
-            zvar[ident] = _svd_cov(Bt[:, ident])[0] * s2
+            zvar[ident] = svd_covariance(Bt[:, ident])[0] * s2
     else:  # ridge toward the prior over the identifiable joints, λ by GCV
         y = ct - Bt @ np.ones(n)
-        lam_used = (_gcv_lambda(Bt[:, ident], y) if ident.size else np.inf) if lam is None else float(lam)
-        z, solver, nts = _solve_qp(Bt, ct, min(lam_used, 1e12), lo_v, hi_v)
+        lam_used = (gcv_lambda(Bt[:, ident], y) if ident.size else np.inf) if lam is None else float(lam)
+        z, solver, nts = solve_bounded_ls(Bt, ct, min(lam_used, 1e12), lo_v, hi_v)
         notes += nts
         if ident.size:
-            zvar[ident] = _svd_cov(Bt[:, ident], lam=min(lam_used, 1e12))[0] * s2
+            zvar[ident] = svd_covariance(Bt[:, ident], lam=min(lam_used, 1e12))[0] * s2
     if method in ("bounded", "ridge") and solver != QP_SOLVERS[0].lower():
         status_extra = Status.FALLBACK          # the preferred solver failed; notes say how
     x = z * xp
@@ -366,7 +283,7 @@ def identify(meas: Measurements, robot, method: str = "bounded", prior=None,
     if not identifiable.all():
         notes.append("unidentifiable joints: " + ", ".join(
             robot.joint_names[j] for j in np.flatnonzero(~identifiable)))
-    cond = _svd_cov(Bt)[1]
+    cond = svd_covariance(Bt)[1]
     status = status_extra or (Status.OPTIMAL if identifiable.all() else Status.ILL_POSED)
     return IdentificationResult(k, ci, identifiable, cond, res_rms, res_m, method, solver, status,
                                 lam_used, tuple(notes), rank=rank)

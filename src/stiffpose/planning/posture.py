@@ -26,320 +26,23 @@ no axis).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 
 import numpy as np
 
-from stiffpose.checks import check_array
 from stiffpose.analysis.objectives import OBJECTIVES, on_axis_tool, predicted_objective
-from stiffpose.errors import InputError
-from stiffpose.status import Status
-from stiffpose.frames import abg_to_matrix, matrix_to_abg, rot_z, transform
-from stiffpose.kinematics import BRANCH_NAMES
 from stiffpose.analysis.singularity import joint_margins, within_margins
 from stiffpose.analysis.workspace import sphere_directions
+from stiffpose.errors import InputError
+from stiffpose.frames import matrix_to_abg, rot_z, transform
+from stiffpose.kinematics import BRANCH_NAMES
+from stiffpose.planning.hole import Hole
+from stiffpose.planning.result import PostureResult
+from stiffpose.planning.search import GAMMA_STEP, REFINE_STARTS, Search, gamma_order, objective_order, refine_seeds, \
+    tilt_cone, tool_frames
+from stiffpose.status import Status
 
-#: γ search step for clearance [deg]
-GAMMA_STEP = 2.5
-#: collision lower bounds are computed for this many γ values at a time
-_LB_CHUNK = 16
-#: local refinements (IPOPT) per hole with a tilt cone, a free axis or an off-axis TCP
-REFINE_STARTS = 8
-
-#: the largest hole load accepted [N, N·m] and the largest coordinate of a hole [m]
-MAX_LOAD = 1e7
-MAX_REACH = 1e3
-
-
-@dataclass(frozen=True, eq=False)
-class Hole:
-    """A hole to drill.
-
-    point : (3,) [m] in world; axis : (3,) drilling direction (into the
-    material; normalised) or None to let the planner choose; thrust [N] ≥ 0
-    (default 250 N) and torque [N·m]: the load on the tool is
-    ``[−thrust·n, −torque·n]``; name : for reports.
-
-    >>> (Hole([0.8, 0.0, 0.56], [0, 0, -1], thrust=300.0).wrench([0, 0, -1.0]) + 0.0).tolist()
-    [0.0, 0.0, 300.0, 0.0, 0.0, 0.0]
-    """
-
-    point: np.ndarray
-    axis: np.ndarray | None = None
-    thrust: float = 250.0
-    torque: float = 0.0
-    name: str = ""
-
-    def __post_init__(self):
-        tag = f"hole {self.name!r}: " if self.name else "hole: "
-        p = check_array(self.point, tag + "point")
-        if p.shape != (3,):
-            raise InputError(f"{tag}point: expected 3 numbers, got shape {p.shape}")
-        object.__setattr__(self, "point", p)
-        if self.axis is not None:
-            a = check_array(self.axis, tag + "axis")
-            if a.shape != (3,):
-                raise InputError(f"{tag}axis: expected 3 numbers, got shape {a.shape}")
-            nrm = np.linalg.norm(a)
-            if nrm < 1e-9:
-                raise InputError(f"{tag}axis: expected a non-zero direction, got {a.tolist()}")
-            object.__setattr__(self, "axis", a / nrm)
-        for k in ("thrust", "torque"):
-            v = getattr(self, k)
-            if not isinstance(v, (int, float, np.floating)) or isinstance(v, bool) or not np.isfinite(v):
-                raise InputError(f"{tag}{k}: expected a finite number, got {v!r}")
-            object.__setattr__(self, k, float(v))
-        if self.thrust < 0:
-            raise InputError(f"{tag}thrust: expected a force ≥ 0 N (it pushes the tool back along "
-                             f"the axis), got {self.thrust}")
-        if self.thrust > MAX_LOAD or abs(self.torque) > MAX_LOAD:
-            raise InputError(f"{tag}thrust/torque: expected at most {MAX_LOAD:g} N (N·m), got "
-                             f"{self.thrust:g} N, {self.torque:g} N·m")
-        if np.abs(p).max() > MAX_REACH:
-            raise InputError(f"{tag}point: {p.tolist()} is more than {MAX_REACH:g} m from the origin; not a cell")
-
-    def wrench(self, d) -> np.ndarray:
-        """Load on the tool for tool axis ``d (..., 3)``: ``(..., 6)`` [N, N·m]."""
-        d = np.asarray(d, float)
-        return np.concatenate([-self.thrust * d, -self.torque * d], axis=-1)
-
-    def to_dict(self) -> dict:
-        return {"name": self.name, "point": self.point, "axis": self.axis, "thrust_N": self.thrust,
-                "torque_Nm": self.torque}
-
-
-@dataclass(frozen=True, eq=False)
-class PostureResult:
-    """The planned posture of one hole.
-
-    status : :class:`~stiffpose.status.Status` (OPTIMAL or INFEASIBLE); reason : why not (out of reach,
-    outside the joint limits, only singular, only colliding) or "";
-    q : (6,) [rad]; objective [m]; deflection : (6,) [m, rad] predicted TCP
-    twist; clearance [m] exact, between the closest pair ``closest`` =
-    (moving body, obstacle) — every body that moves (link_1 … link_6, the
-    tool) is held to the cell's clearance; margins : dict; branch : int (name in
-    branch_name); gamma [rad]; axis : (3,) the tool axis used; tilt_deg;
-    baselines : {"fixed_gamma": objective or None, "coarse_20deg": …};
-    refined : IPOPT improved the sampled answer; refine_status; candidates :
-    sampled (direction, branch) pairs that were feasible before collisions.
-    """
-
-    status: Status
-    reason: str
-    hole: Hole
-    objective_name: str
-    q: np.ndarray | None = None
-    objective: float | None = None
-    deflection: np.ndarray | None = None
-    clearance: float | None = None
-    closest: tuple = ()
-    margins: dict = field(default_factory=dict)
-    branch: int = -1
-    branch_name: str = ""
-    gamma: float | None = None
-    axis: np.ndarray | None = None
-    tilt_deg: float = 0.0
-    baselines: dict = field(default_factory=dict)
-    refined: bool = False
-    refine_status: str = ""
-    candidates: int = 0
-
-    def gain(self, baseline: str) -> float | None:
-        """Relative reduction of the objective against a baseline (0.2 = 20 % less deflection)."""
-        b = self.baselines.get(baseline)
-        if b is None or self.objective is None or b <= 0:
-            return None
-        return 1.0 - self.objective / b
-
-    def to_dict(self) -> dict:
-        return {"hole": self.hole.to_dict(), "status": self.status.value, "reason": self.reason,
-                "objective_name": self.objective_name, "objective_m": self.objective, "q": self.q,
-                "deflection": self.deflection, "clearance_m": self.clearance,
-                "closest_pair": {"body": self.closest[0], "obstacle": self.closest[1]} if self.closest else None,
-                "margins": self.margins,
-                "branch": self.branch, "branch_name": self.branch_name,
-                "gamma_deg": None if self.gamma is None else float(np.rad2deg(self.gamma)),
-                "axis": self.axis, "tilt_deg": self.tilt_deg, "baselines_m": self.baselines,
-                "gain_vs_fixed_gamma": self.gain("fixed_gamma"),
-                "gain_vs_coarse_20deg": self.gain("coarse_20deg"),
-                "refined": self.refined, "refine_status": self.refine_status}
-
-
-# --------------------------------------------------------------------------- directions
-def _frames(dirs: np.ndarray) -> np.ndarray:
-    """R(α, β, 0) for each tool direction ``(D, 3)`` (α = 0 when vertical)."""
-    beta = np.arcsin(np.clip(dirs[:, 2], -1.0, 1.0))
-    horiz = np.hypot(dirs[:, 0], dirs[:, 1])
-    alpha = np.where(horiz < 1e-12, 0.0, np.arctan2(dirs[:, 1], dirs[:, 0]))
-    return abg_to_matrix(alpha, beta, 0.0)
-
-
-def _cone(n: np.ndarray, tilt: float, rings: int = 3, per_ring: int = 12) -> np.ndarray:
-    """The axis plus rings of directions at up to ``tilt`` [rad] from it."""
-    R = _frames(n[None])[0]
-    out = [n]
-    for k in range(1, rings + 1):
-        t = tilt * k / rings
-        for a in np.linspace(0, 2 * np.pi, per_ring * k, endpoint=False):
-            v = np.array([np.sin(t) * np.cos(a), np.sin(t) * np.sin(a), np.cos(t)])
-            out.append(R @ v)
-    return np.array(out)
-
-
-# --------------------------------------------------------------------------- the planner
-class _Search:
-    """Shared state of one hole's search: candidates, memoised collision answers."""
-
-    def __init__(self, scene, hole, dirs, gam0, objective):
-        self.scene, self.hole, self.objective = scene, hole, objective
-        self.robot = scene.robot
-        self.dirs = dirs
-        self.R0 = _frames(dirs)
-        self.gam0 = gam0
-        self.cs = scene.collision()
-        self.on_axis = on_axis_tool(self.robot)
-        R = self.R0[:, None] @ rot_z(gam0)[None]                            # (D, G, 3, 3)
-        T = transform(R, np.broadcast_to(hole.point, R.shape[:-2] + (3,)))
-        q, valid, br = self.robot.ik_candidates(T.reshape(-1, 4, 4))
-        D, G, S = len(dirs), len(gam0), valid.shape[-1]
-        self.S = S
-        self.q = q.reshape(D, G, S, -1)
-        self.valid = valid.reshape(D, G, S)
-        self.branch = np.asarray(br).reshape(D, G, S)
-        feas = self.valid.copy()
-        if feas.any():
-            feas[feas] = within_margins(self.robot, self.q[feas], scene.singularity)
-        self.feas = feas
-        self.obj = np.full((D, G, S), np.inf)
-        if feas.any():
-            d_all = np.broadcast_to(dirs[:, None, None, :], (D, G, S, 3))[feas]
-            self.obj[feas] = predicted_objective(self.robot, self.q[feas], d_all, self.hole.wrench(d_all),
-                                                 objective)[0]
-        self._memo: dict = {}
-
-    def _arm_bounds(self, d: int, s: int):
-        """Sphere bounds of the sampled posture (d, γ0, s); computed in batches of the next
-        candidates in objective order, so a search that stops early pays for few."""
-        if not hasattr(self, "_lb_cache"):
-            idx = np.argwhere(self.feas[:, 0, :])
-            o = self.obj[idx[:, 0], 0, idx[:, 1]]
-            self._lb_queue = [tuple(map(int, idx[k])) for k in np.argsort(o, kind="stable")]
-            self._lb_cache = {}
-        if (d, s) not in self._lb_cache:
-            batch = [(d, s)] + [g for g in self._lb_queue if g not in self._lb_cache and g != (d, s)][:63]
-            qs = np.array([self.q[a, 0, b] for a, b in batch])
-            lo, ls = self.cs.lower_bounds(qs)
-            for k, g in enumerate(batch):
-                self._lb_cache[g] = (lo[k], ls[k])
-        return self._lb_cache[(d, s)]
-
-    def postures(self, d: int, s: int, gammas: np.ndarray):
-        """In-limit, margin-feasible postures of branch slot ``s`` at direction ``d`` for γ values."""
-        R = self.R0[d] @ rot_z(gammas)
-        T = transform(R, np.broadcast_to(self.hole.point, (len(gammas), 3)))
-        q, valid, _ = self.robot.ik_candidates(T)
-        q, ok = q[:, s], valid[:, s]
-        if ok.any():
-            ok[ok] = within_margins(self.robot, q[ok], self.scene.singularity)
-        return q, ok
-
-    def free(self, d: int, s: int, gammas: np.ndarray):
-        """First collision-free posture over ``gammas`` (in the given order), or None.
-
-        With the TCP on the J6 axis, γ turns only J6: link_1 … link_5 stand
-        still, so their pairs are checked once per (direction, branch) and only
-        link_6 and the tool per γ.
-        """
-        arm_key = (d, s, "arm")
-        if self._memo.get(arm_key) is False:
-            return None
-        todo = []
-        for g in gammas:
-            key = (d, s, round(float(g), 9))
-            if key in self._memo:
-                if self._memo[key] is not None:
-                    return self._memo[key]
-                continue
-            todo.append(g)
-        todo = np.asarray(todo, float)
-        split = self.on_axis
-        if split and arm_key not in self._memo and len(todo) and self.feas[d, 0, s]:
-            # the arm (link_1 … link_5) is the same for every γ: one check of the sampled
-            # γ = 0 posture decides the group (its sphere bounds come from one batched call)
-            lo1, ls1 = self._arm_bounds(d, s)
-            self._memo[arm_key] = self.cs.feasible(self.q[d, 0, s], (lo1, ls1), part="arm")
-            if not self._memo[arm_key]:
-                return None
-        for a in range(0, len(todo), _LB_CHUNK):
-            gg = todo[a:a + _LB_CHUNK]
-            q, ok = self.postures(d, s, gg)
-            idx = np.flatnonzero(ok)
-            if idx.size:
-                lo, ls = self.cs.lower_bounds(q[idx])
-            for j, g in enumerate(gg):
-                key = (d, s, round(float(g), 9))
-                if not ok[j]:
-                    self._memo[key] = None
-                    continue
-                r = int(np.searchsorted(idx, j))
-                lb = (lo[r], ls[r])
-                if split and arm_key not in self._memo:
-                    self._memo[arm_key] = self.cs.feasible(q[j], lb, part="arm")
-                    if not self._memo[arm_key]:
-                        return None
-                if self.cs.feasible(q[j], lb, part="wrist" if split else "all"):
-                    self._memo[key] = (q[j], float(g))
-                    return self._memo[key]
-                self._memo[key] = None
-        return None
-
-
-def _seeds(sr, free_at, k: int) -> list:
-    """Starts for the local refinement: sampled local minima of the objective over the direction
-    neighbourhood graph, one list over all branch slots, best first, collision-free (k at most).
-
-    Returns ``[(objective, d, s, q), …]``.  The deflection over the sphere of tool directions
-    has narrow valleys (the load line through joint axes), so refining only the best sample
-    misses the optimum; every basin with a sampled minimum gets its own start.
-    """
-    obj = sr.obj.min(axis=1)                                   # (D, S): best γ per direction, branch
-    D = len(sr.dirs)
-    if D < 2:
-        return []
-    from scipy.spatial import cKDTree
-    _, nb = cKDTree(sr.dirs).query(sr.dirs, k=min(9, D))
-    is_min = np.isfinite(obj) & (obj <= obj[nb].min(axis=1))
-    cand = np.argwhere(is_min)
-    out = []
-    for d, s in cand[np.argsort(obj[is_min], kind="stable")]:
-        hit = free_at(d, s)
-        if hit is not None:
-            out.append((hit[0], int(d), int(s), hit[1]))
-            if len(out) >= k:
-                break
-    return out
-
-
-def _order(obj: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Flat candidate order: objective first (ties within 1e-9 relative — e.g. the
-    wrist-flip twins — count as equal), then the least joint travel from q = 0."""
-    finite = np.isfinite(obj)
-    ref = obj[finite].min() if finite.any() else 1.0
-    key = np.where(finite, np.round(obj / max(ref, 1e-300), 9), np.inf)
-    travel = np.where(finite, np.nan_to_num(np.abs(q), nan=1e9).sum(-1), np.inf)
-    return np.lexsort((travel.ravel(), key.ravel()))
-
-
-def _gamma_order(step_deg: float, allowed=None) -> np.ndarray:
-    """γ values at ``step_deg``, ordered by |γ| (0, +s, −s, +2s, …)."""
-    n = int(round(180.0 / step_deg))
-    k = np.arange(1, n + 1)
-    vals = np.concatenate([[0.0], np.ravel(np.stack([k, -k], 1))]) * step_deg
-    vals = vals[(vals > -180.0 - 1e-9) & (vals <= 180.0 + 1e-9)]
-    vals = vals[~np.isclose(vals, -180.0)]
-    if allowed is not None:
-        vals = vals[np.isclose(np.mod(vals, allowed), 0) | np.isclose(np.mod(vals, allowed), allowed)]
-    return np.deg2rad(vals)
+__all__ = ["GAMMA_STEP", "REFINE_STARTS", "Hole", "PostureResult", "plan_posture", "plan_postures"]
 
 
 def _verify(scene, hole, q, d_target, cos_tilt):
@@ -374,7 +77,7 @@ def _branch_of(robot, q) -> int:
 def _reason(scene, hole, dirs) -> str:
     """Name what failed for an infeasible hole."""
     r = scene.robot
-    R = _frames(dirs)[:, None] @ rot_z(np.deg2rad(np.arange(0, 360, 30.0)))[None]
+    R = tool_frames(dirs)[:, None] @ rot_z(np.deg2rad(np.arange(0, 360, 30.0)))[None]
     T = transform(R, np.broadcast_to(hole.point, R.shape[:-2] + (3,))).reshape(-1, 4, 4)
     wide = replace(r, lower=np.full(r.n, -1e3), upper=np.full(r.n, 1e3)) if r.opw is not None else r
     if not wide.ik_candidates(T)[1].any():
@@ -421,7 +124,7 @@ def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0
     tilt = np.deg2rad(tilt_deg)
     if hole.axis is not None:
         n_ref = hole.axis
-        dirs = _cone(hole.axis, tilt) if tilt > 0 else hole.axis[None]
+        dirs = tilt_cone(hole.axis, tilt) if tilt > 0 else hole.axis[None]
         cos_tilt = np.cos(tilt)
     else:
         n_ref = np.array([0.0, 0.0, -1.0])
@@ -429,10 +132,10 @@ def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0
         dirs = np.concatenate([n_ref[None], sphere_directions(nd)])
         cos_tilt = -1.0
     on_axis = on_axis_tool(robot)
-    gam0 = np.zeros(1) if on_axis else _gamma_order(gamma_step_deg)
-    sr = _Search(scene, hole, dirs, gam0, objective)
-    fine = _gamma_order(gamma_step_deg)
-    coarse = _gamma_order(20.0)
+    gam0 = np.zeros(1) if on_axis else gamma_order(gamma_step_deg)
+    sr = Search(scene, hole, dirs, gam0, objective)
+    fine = gamma_order(gamma_step_deg)
+    coarse = gamma_order(20.0)
 
     def best_free(d_sel, gam_filter=None):
         """Best collision-free candidate over directions ``d_sel``; (obj, d, s, q, γ) or None."""
@@ -441,7 +144,7 @@ def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0
         if on_axis:
             # one objective per (direction, branch); γ searched for clearance only
             flat = o[:, 0, :]
-            order = _order(flat, sr.q[d_sel][:, 0])
+            order = objective_order(flat, sr.q[d_sel][:, 0])
             for idx in order:
                 di, s = np.unravel_index(idx, flat.shape)
                 if not np.isfinite(flat[di, s]):
@@ -454,7 +157,7 @@ def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0
         # off-axis TCP: the objective depends on γ; candidates in objective order
         gmask = np.ones(G, bool) if gam_filter is None else np.isin(np.round(sr.gam0, 9), np.round(gam_filter, 9))
         oo = np.where(gmask[None, :, None], o, np.inf)
-        order = _order(oo, sr.q[d_sel])
+        order = objective_order(oo, sr.q[d_sel])
         for idx in order:
             di, g, s = np.unravel_index(idx, oo.shape)
             if not np.isfinite(oo[di, g, s]):
@@ -498,7 +201,7 @@ def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0
         from stiffpose.planning.refine import refine as ipopt
         axis_t = n_ref if hole.axis is not None else np.zeros(3)
         ct = cos_tilt if hole.axis is not None else -1.0
-        starts = [(obj, di, s, q)] + [st for st in _seeds(sr, best_free_at, REFINE_STARTS) if st[1:3] != (di, s)]
+        starts = [(obj, di, s, q)] + [st for st in refine_seeds(sr, best_free_at, REFINE_STARTS) if st[1:3] != (di, s)]
         for o0, d0, s0, q0 in starts[:REFINE_STARTS]:
             qr, st = ipopt(robot, q0, hole.point, axis_t, ct, hole.thrust, hole.torque, objective,
                            scene.singularity)

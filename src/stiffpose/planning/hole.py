@@ -1,0 +1,73 @@
+"""A hole to drill: point, axis, thrust and torque, and the load they put on the tool."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from stiffpose.checks import check_array
+from stiffpose.errors import InputError
+
+#: the largest hole load accepted [N, N·m] and the largest coordinate of a hole [m]
+MAX_LOAD = 1e7
+MAX_REACH = 1e3
+
+
+@dataclass(frozen=True, eq=False)
+class Hole:
+    """A hole to drill.
+
+    point : (3,) [m] in world; axis : (3,) drilling direction (into the
+    material; normalised) or None to let the planner choose; thrust [N] ≥ 0
+    (default 250 N) and torque [N·m]: the load on the tool is
+    ``[−thrust·n, −torque·n]``; name : for reports.
+
+    >>> (Hole([0.8, 0.0, 0.56], [0, 0, -1], thrust=300.0).wrench([0, 0, -1.0]) + 0.0).tolist()
+    [0.0, 0.0, 300.0, 0.0, 0.0, 0.0]
+    """
+
+    point: np.ndarray
+    axis: np.ndarray | None = None
+    thrust: float = 250.0
+    torque: float = 0.0
+    name: str = ""
+
+    def __post_init__(self):
+        tag = f"hole {self.name!r}: " if self.name else "hole: "
+        p = check_array(self.point, tag + "point")
+        if p.shape != (3,):
+            raise InputError(f"{tag}point: expected 3 numbers, got shape {p.shape}")
+        object.__setattr__(self, "point", p)
+        if self.axis is not None:
+            a = check_array(self.axis, tag + "axis")
+            if a.shape != (3,):
+                raise InputError(f"{tag}axis: expected 3 numbers, got shape {a.shape}")
+            nrm = np.linalg.norm(a)
+            if nrm < 1e-9:
+                raise InputError(f"{tag}axis: expected a non-zero direction, got {a.tolist()}")
+            object.__setattr__(self, "axis", a / nrm)
+        for k in ("thrust", "torque"):
+            v = getattr(self, k)
+            if not isinstance(v, (int, float, np.floating)) or isinstance(v, bool) or not np.isfinite(v):
+                raise InputError(f"{tag}{k}: expected a finite number, got {v!r}")
+            object.__setattr__(self, k, float(v))
+        if self.thrust < 0:
+            raise InputError(f"{tag}thrust: expected a force ≥ 0 N (it pushes the tool back along "
+                             f"the axis), got {self.thrust}")
+        if self.thrust > MAX_LOAD or abs(self.torque) > MAX_LOAD:
+            raise InputError(f"{tag}thrust/torque: expected at most {MAX_LOAD:g} N (N·m), got "
+                             f"{self.thrust:g} N, {self.torque:g} N·m")
+        if np.abs(p).max() > MAX_REACH:
+            raise InputError(f"{tag}point: {p.tolist()} is more than {MAX_REACH:g} m from the origin; not a cell")
+
+    def wrench(self, d) -> np.ndarray:
+        """Load on the tool for tool axis ``d (..., 3)``: ``(..., 6)`` [N, N·m]."""
+        d = np.asarray(d, float)
+        return np.concatenate([-self.thrust * d, -self.torque * d], axis=-1)
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "point": self.point, "axis": self.axis, "thrust_N": self.thrust,
+                "torque_Nm": self.torque}
+
+

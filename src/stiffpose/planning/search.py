@@ -1,0 +1,197 @@
+"""The sampled search behind the posture planner: tool frames of the candidate directions, the tilt
+cone, the vectorised (direction, branch, γ) search with its collision filter, and the refinement seeds."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from stiffpose.analysis.objectives import on_axis_tool, predicted_objective
+from stiffpose.analysis.singularity import within_margins
+from stiffpose.frames import abg_to_matrix, rot_z, transform
+
+#: γ search step for clearance [deg]
+GAMMA_STEP = 2.5
+#: collision lower bounds are computed for this many γ values at a time
+LB_CHUNK = 16
+#: local refinements (IPOPT) per hole with a tilt cone, a free axis or an off-axis TCP
+REFINE_STARTS = 8
+
+
+
+# --------------------------------------------------------------------------- directions
+def tool_frames(dirs: np.ndarray) -> np.ndarray:
+    """R(α, β, 0) for each tool direction ``(D, 3)`` (α = 0 when vertical)."""
+    beta = np.arcsin(np.clip(dirs[:, 2], -1.0, 1.0))
+    horiz = np.hypot(dirs[:, 0], dirs[:, 1])
+    alpha = np.where(horiz < 1e-12, 0.0, np.arctan2(dirs[:, 1], dirs[:, 0]))
+    return abg_to_matrix(alpha, beta, 0.0)
+
+
+def tilt_cone(n: np.ndarray, tilt: float, rings: int = 3, per_ring: int = 12) -> np.ndarray:
+    """The axis plus rings of directions at up to ``tilt`` [rad] from it."""
+    R = tool_frames(n[None])[0]
+    out = [n]
+    for k in range(1, rings + 1):
+        t = tilt * k / rings
+        for a in np.linspace(0, 2 * np.pi, per_ring * k, endpoint=False):
+            v = np.array([np.sin(t) * np.cos(a), np.sin(t) * np.sin(a), np.cos(t)])
+            out.append(R @ v)
+    return np.array(out)
+
+
+# --------------------------------------------------------------------------- the planner
+class Search:
+    """Shared state of one hole's search: candidates, memoised collision answers."""
+
+    def __init__(self, scene, hole, dirs, gam0, objective):
+        self.scene, self.hole, self.objective = scene, hole, objective
+        self.robot = scene.robot
+        self.dirs = dirs
+        self.R0 = tool_frames(dirs)
+        self.gam0 = gam0
+        self.cs = scene.collision()
+        self.on_axis = on_axis_tool(self.robot)
+        R = self.R0[:, None] @ rot_z(gam0)[None]                            # (D, G, 3, 3)
+        T = transform(R, np.broadcast_to(hole.point, R.shape[:-2] + (3,)))
+        q, valid, br = self.robot.ik_candidates(T.reshape(-1, 4, 4))
+        D, G, S = len(dirs), len(gam0), valid.shape[-1]
+        self.S = S
+        self.q = q.reshape(D, G, S, -1)
+        self.valid = valid.reshape(D, G, S)
+        self.branch = np.asarray(br).reshape(D, G, S)
+        feas = self.valid.copy()
+        if feas.any():
+            feas[feas] = within_margins(self.robot, self.q[feas], scene.singularity)
+        self.feas = feas
+        self.obj = np.full((D, G, S), np.inf)
+        if feas.any():
+            d_all = np.broadcast_to(dirs[:, None, None, :], (D, G, S, 3))[feas]
+            self.obj[feas] = predicted_objective(self.robot, self.q[feas], d_all, self.hole.wrench(d_all),
+                                                 objective)[0]
+        self._memo: dict = {}
+
+    def _arm_bounds(self, d: int, s: int):
+        """Sphere bounds of the sampled posture (d, γ0, s); computed in batches of the next
+        candidates in objective order, so a search that stops early pays for few."""
+        if not hasattr(self, "_lb_cache"):
+            idx = np.argwhere(self.feas[:, 0, :])
+            o = self.obj[idx[:, 0], 0, idx[:, 1]]
+            self._lb_queue = [tuple(map(int, idx[k])) for k in np.argsort(o, kind="stable")]
+            self._lb_cache = {}
+        if (d, s) not in self._lb_cache:
+            batch = [(d, s)] + [g for g in self._lb_queue if g not in self._lb_cache and g != (d, s)][:63]
+            qs = np.array([self.q[a, 0, b] for a, b in batch])
+            lo, ls = self.cs.lower_bounds(qs)
+            for k, g in enumerate(batch):
+                self._lb_cache[g] = (lo[k], ls[k])
+        return self._lb_cache[(d, s)]
+
+    def postures(self, d: int, s: int, gammas: np.ndarray):
+        """In-limit, margin-feasible postures of branch slot ``s`` at direction ``d`` for γ values."""
+        R = self.R0[d] @ rot_z(gammas)
+        T = transform(R, np.broadcast_to(self.hole.point, (len(gammas), 3)))
+        q, valid, _ = self.robot.ik_candidates(T)
+        q, ok = q[:, s], valid[:, s]
+        if ok.any():
+            ok[ok] = within_margins(self.robot, q[ok], self.scene.singularity)
+        return q, ok
+
+    def free(self, d: int, s: int, gammas: np.ndarray):
+        """First collision-free posture over ``gammas`` (in the given order), or None.
+
+        With the TCP on the J6 axis, γ turns only J6: link_1 … link_5 stand
+        still, so their pairs are checked once per (direction, branch) and only
+        link_6 and the tool per γ.
+        """
+        arm_key = (d, s, "arm")
+        if self._memo.get(arm_key) is False:
+            return None
+        todo = []
+        for g in gammas:
+            key = (d, s, round(float(g), 9))
+            if key in self._memo:
+                if self._memo[key] is not None:
+                    return self._memo[key]
+                continue
+            todo.append(g)
+        todo = np.asarray(todo, float)
+        split = self.on_axis
+        if split and arm_key not in self._memo and len(todo) and self.feas[d, 0, s]:
+            # the arm (link_1 … link_5) is the same for every γ: one check of the sampled
+            # γ = 0 posture decides the group (its sphere bounds come from one batched call)
+            lo1, ls1 = self._arm_bounds(d, s)
+            self._memo[arm_key] = self.cs.feasible(self.q[d, 0, s], (lo1, ls1), part="arm")
+            if not self._memo[arm_key]:
+                return None
+        for a in range(0, len(todo), LB_CHUNK):
+            gg = todo[a:a + LB_CHUNK]
+            q, ok = self.postures(d, s, gg)
+            idx = np.flatnonzero(ok)
+            if idx.size:
+                lo, ls = self.cs.lower_bounds(q[idx])
+            for j, g in enumerate(gg):
+                key = (d, s, round(float(g), 9))
+                if not ok[j]:
+                    self._memo[key] = None
+                    continue
+                r = int(np.searchsorted(idx, j))
+                lb = (lo[r], ls[r])
+                if split and arm_key not in self._memo:
+                    self._memo[arm_key] = self.cs.feasible(q[j], lb, part="arm")
+                    if not self._memo[arm_key]:
+                        return None
+                if self.cs.feasible(q[j], lb, part="wrist" if split else "all"):
+                    self._memo[key] = (q[j], float(g))
+                    return self._memo[key]
+                self._memo[key] = None
+        return None
+
+
+def refine_seeds(sr, free_at, k: int) -> list:
+    """Starts for the local refinement: sampled local minima of the objective over the direction
+    neighbourhood graph, one list over all branch slots, best first, collision-free (k at most).
+
+    Returns ``[(objective, d, s, q), …]``.  The deflection over the sphere of tool directions
+    has narrow valleys (the load line through joint axes), so refining only the best sample
+    misses the optimum; every basin with a sampled minimum gets its own start.
+    """
+    obj = sr.obj.min(axis=1)                                   # (D, S): best γ per direction, branch
+    D = len(sr.dirs)
+    if D < 2:
+        return []
+    from scipy.spatial import cKDTree
+    _, nb = cKDTree(sr.dirs).query(sr.dirs, k=min(9, D))
+    is_min = np.isfinite(obj) & (obj <= obj[nb].min(axis=1))
+    cand = np.argwhere(is_min)
+    out = []
+    for d, s in cand[np.argsort(obj[is_min], kind="stable")]:
+        hit = free_at(d, s)
+        if hit is not None:
+            out.append((hit[0], int(d), int(s), hit[1]))
+            if len(out) >= k:
+                break
+    return out
+
+
+def objective_order(obj: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Flat candidate order: objective first (ties within 1e-9 relative — e.g. the
+    wrist-flip twins — count as equal), then the least joint travel from q = 0."""
+    finite = np.isfinite(obj)
+    ref = obj[finite].min() if finite.any() else 1.0
+    key = np.where(finite, np.round(obj / max(ref, 1e-300), 9), np.inf)
+    travel = np.where(finite, np.nan_to_num(np.abs(q), nan=1e9).sum(-1), np.inf)
+    return np.lexsort((travel.ravel(), key.ravel()))
+
+
+def gamma_order(step_deg: float, allowed=None) -> np.ndarray:
+    """γ values at ``step_deg``, ordered by |γ| (0, +s, −s, +2s, …)."""
+    n = int(round(180.0 / step_deg))
+    k = np.arange(1, n + 1)
+    vals = np.concatenate([[0.0], np.ravel(np.stack([k, -k], 1))]) * step_deg
+    vals = vals[(vals > -180.0 - 1e-9) & (vals <= 180.0 + 1e-9)]
+    vals = vals[~np.isclose(vals, -180.0)]
+    if allowed is not None:
+        vals = vals[np.isclose(np.mod(vals, allowed), 0) | np.isclose(np.mod(vals, allowed), allowed)]
+    return np.deg2rad(vals)
+
+
