@@ -17,12 +17,47 @@ SLABS = 4
 ADJACENT = 2
 
 
+#: mesh formats read (trimesh); archives and scenes that unpack without bound are refused
+MESH_SUFFIXES = (".stl", ".obj", ".ply", ".off", ".dae")
+#: the largest mesh file read [bytes]
+MAX_MESH_BYTES = 256 * 2 ** 20
+
+
 @per_thread(maxsize=64)
-def load_mesh(path: str):
+def load_mesh(path: str, scale: tuple = (1.0, 1.0, 1.0)):
+    """A triangle mesh from a file, scaled per axis; any unreadable file is an :class:`InputError`.
+
+    >>> import stiffpose as sp
+    >>> m = load_mesh(str(sp.data_root() / "scenarios/robots/fanuc_m10ia/meshes/link_6.stl"), (2.0, 2.0, 2.0))
+    >>> bool(len(m.faces) > 0)
+    True
+    """
     import trimesh
-    m = trimesh.load(path, force="mesh")
-    if m.is_empty or len(m.faces) == 0:
-        raise InputError(f"{path}: mesh has no triangles")
+    p = Path(path)
+    suffix = p.suffix.lower()
+    if suffix not in MESH_SUFFIXES:
+        raise InputError(f"{p}: mesh format {suffix or '(none)'!r} not supported; expected one of "
+                         f"{', '.join(MESH_SUFFIXES)}")
+    try:
+        size = p.stat().st_size
+    except OSError as exc:
+        raise InputError(f"{p}: cannot read mesh: {exc.strerror or exc}") from None
+    if not p.is_file() or size > MAX_MESH_BYTES:
+        raise InputError(f"{p}: expected a mesh file of at most {MAX_MESH_BYTES / 2 ** 20:.0f} MiB")
+    try:
+        m = trimesh.load(str(p), force="mesh", file_type=suffix[1:])
+    except ModuleNotFoundError as exc:
+        raise InputError(f"{p}: reading {suffix} needs the Python package {exc.name!r} (pip install it), "
+                         f"or convert the mesh to STL") from None
+    except Exception as exc:                      # trimesh raises many kinds on corrupt data
+        raise InputError(f"{p}: cannot read mesh: {type(exc).__name__}: {str(exc)[:120]}") from None
+    if not isinstance(m, trimesh.Trimesh) or m.is_empty or len(m.faces) == 0:
+        raise InputError(f"{p}: mesh has no triangles")
+    if not np.all(np.isfinite(m.vertices)) or np.abs(m.vertices).max() > 1e3:
+        raise InputError(f"{p}: mesh vertices must be finite and within 1 km of its origin")
+    if tuple(scale) != (1.0, 1.0, 1.0):
+        m = m.copy()
+        m.apply_transform(np.diag([*map(float, scale), 1.0]))
     return m
 
 
@@ -107,7 +142,7 @@ def _fcl_convex(h):
 
 
 @per_thread(maxsize=256)
-def _geometry(size: tuple | None, mesh: str | None):
+def _geometry(size: tuple | None, mesh: str | None, scale: tuple = (1.0, 1.0, 1.0)):
     """FCL geometries (hull, exact) and covering spheres of a box or a mesh file, memoised per
     thread: FCL geometries are shared by the CollisionObjects of that thread's scenes."""
     import fcl
@@ -115,15 +150,17 @@ def _geometry(size: tuple | None, mesh: str | None):
         box = fcl.Box(*size)
         c, r = _box_spheres(size)
         return box, box, c, r
-    m = load_mesh(mesh)
+    m = load_mesh(mesh, scale)
     h = m.convex_hull
     c, r = _cover_spheres(h)
     return _fcl_convex(h), _fcl_mesh(m), c, r
 
 
-def make_body(name, link, mesh_index, T_local, size=None, mesh: Path | None = None) -> Body:
+def make_body(name, link, mesh_index, T_local, size=None, mesh: Path | None = None,
+              scale=(1.0, 1.0, 1.0)) -> Body:
+    """A body for the scene: a box of ``size (3,) [m]`` or a ``mesh`` file (scaled), placed by ``T_local``."""
     hull, exact, c, r = _geometry(None if size is None else tuple(float(v) for v in size),
-                                  None if mesh is None else str(mesh))
+                                  None if mesh is None else str(mesh), tuple(float(v) for v in scale))
     half = None if size is None else np.asarray(size, float) / 2
     return Body(name, link, mesh_index, np.asarray(T_local, float), hull, exact, c, r, half)
 

@@ -60,7 +60,7 @@ class CollisionScene:
         self.clearance = float(clearance)
         self.bodies: list[Body] = []
         for i, m in enumerate(robot.meshes):
-            self.bodies.append(make_body(m.link, m.body, i, np.eye(4), mesh=m.path))
+            self.bodies.append(make_body(m.link, m.body, i, np.eye(4), mesh=m.path, scale=m.scale))
         for g in tool:
             self.bodies.append(make_body(g.name, robot.n, -1, g.T, g.size, g.mesh))
         self.static = [make_body(g.name, -1, -1, g.T, g.size, g.mesh) for g in obstacles]

@@ -6,6 +6,8 @@ from pathlib import Path
 
 from stiffpose.errors import InputError
 from stiffpose.io.paths import data_root
+from stiffpose.io.schema import suggest
+from stiffpose.robot.opw_yaml import read_opw_yaml, urdf_beside
 from stiffpose.robot.model import Robot
 from stiffpose.robot.robot_file import load_robot_toml
 from stiffpose.robot.urdf import load_urdf
@@ -18,8 +20,12 @@ def bundled_robots() -> dict[str, Path]:
 
 
 
-def load_robot(name_or_path: str | Path = "fanuc_m10ia") -> Robot:
-    """Load a robot by bundled name, robot TOML path or URDF path.
+def load_robot(name_or_path: str | Path = "fanuc_m10ia", tip: str | None = None, package_paths=(),
+               meshes: bool = True) -> Robot:
+    """Load a robot: a bundled name, a robot TOML file (or its folder), a URDF file, or a
+    ROS-Industrial ``opw_parameters_*.yaml`` with its URDF beside it (closed-form IK).
+
+    ``tip``, ``package_paths`` and ``meshes`` apply to URDFs (:func:`~stiffpose.robot.urdf.load_urdf`).
 
     Examples
     --------
@@ -32,11 +38,18 @@ def load_robot(name_or_path: str | Path = "fanuc_m10ia") -> Robot:
     if s in bundled:
         return load_robot_toml(bundled[s])
     p = Path(s)
-    if p.suffix.lower() == ".urdf":
-        return load_urdf(p)
-    if p.suffix.lower() == ".toml":
+    suffix = p.suffix.lower()
+    if suffix == ".urdf":
+        return load_urdf(p, tip=tip, package_paths=package_paths, meshes=meshes)
+    if suffix in (".yaml", ".yml"):
+        robot = load_urdf(urdf_beside(p), tip=tip, package_paths=package_paths, meshes=meshes)
+        try:
+            return robot.with_opw(read_opw_yaml(p))
+        except InputError as exc:
+            raise InputError(f"{p}: the OPW parameters and the URDF {urdf_beside(p)} disagree: {exc}") from None
+    if suffix == ".toml":
         return load_robot_toml(p)
     if p.is_dir() and (p / "robot.toml").is_file():
         return load_robot_toml(p / "robot.toml")
-    raise InputError(f"robot: unknown robot {s!r}; expected a bundled name "
-                     f"({', '.join(bundled) or 'none'}), a robot .toml or a .urdf path")
+    raise InputError(f"robot: unknown robot {s!r}{suggest(s, bundled)}; expected a bundled name "
+                     f"({', '.join(bundled) or 'none'}), a robot .toml, a .urdf or an opw_parameters .yaml path")

@@ -32,6 +32,7 @@ class Mesh:
     body: int
     path: Path
     T_body_mesh: np.ndarray
+    scale: tuple = (1.0, 1.0, 1.0)
 
 
 @dataclass(frozen=True, eq=False)
@@ -111,6 +112,11 @@ class Robot:
         if self.opw is not None and n != 6:
             raise InputError(f"robot {self.name!r}: OPW kinematics needs 6 joints, it has {n}")
         object.__setattr__(self, "opw_frames", None if self.opw is None else kin.check_opw_consistency(chain, self.opw))
+
+    @property
+    def collision_checked(self) -> bool:
+        """True when the robot has collision meshes; without them no posture is "verified" clear."""
+        return bool(self.meshes)
 
     @property
     def T_base_chain(self) -> np.ndarray:

@@ -1,24 +1,33 @@
-"""URDF robots: a serial chain of revolute joints."""
+"""URDF robots: a serial chain of revolute (and continuous) joints, parsed with yourdfpy.
+
+Meshes are found the way ROS finds them: ``package://pkg/rest`` through the
+search paths (``package_paths``, then ``$STIFFPOSE_PACKAGE_PATH`` and
+``$ROS_PACKAGE_PATH``, then the URDF's own folder tree: a folder named ``pkg``
+above the file, or a ``pkg`` folder beside one of them), ``file://`` and plain
+paths relative to the URDF; ``scale`` is applied.  A collision mesh that cannot
+be found is an error unless ``meshes=False`` is given — the robot then has no
+collision model and no posture is called verified clear.
+
+Continuous joints get the range [−2π, 2π] (two turns, like a J6 of most
+industrial arms).  Mimic and prismatic joints are refused.
+"""
 
 from __future__ import annotations
 
-import xml.etree.ElementTree as ET
+import os
 from pathlib import Path
 
 import numpy as np
 
 from stiffpose.errors import InputError
-from stiffpose.frames import inv_transform, transform, xyz_rpy_to_transform
+from stiffpose.frames import inv_transform, transform
+from stiffpose.io.files import read_text_file
 from stiffpose.robot.model import Mesh, Robot, make_robot
 
-
-def _origin(el) -> np.ndarray:
-    o = el.find("origin")
-    if o is None:
-        return np.eye(4)
-    xyz = [float(v) for v in o.get("xyz", "0 0 0").split()]
-    rpy = [float(v) for v in o.get("rpy", "0 0 0").split()]
-    return xyz_rpy_to_transform(xyz, rpy)
+#: the joint range given to a continuous joint [rad]
+CONTINUOUS_RANGE = (-2 * np.pi, 2 * np.pi)
+#: environment variables holding package search paths (``os.pathsep``-separated)
+PACKAGE_PATH_VARS = ("STIFFPOSE_PACKAGE_PATH", "ROS_PACKAGE_PATH")
 
 
 def _z_to(u) -> np.ndarray:
@@ -30,106 +39,183 @@ def _z_to(u) -> np.ndarray:
     return np.column_stack([x, np.cross(u, x), u])
 
 
-def load_urdf(path: Path, tip: str | None = None, stiffness=None) -> Robot:
-    """Load a serial chain of revolute joints from a URDF file.
+def package_roots(urdf: Path, package_paths=()) -> list[Path]:
+    """Where ``package://`` names are looked up, in order."""
+    roots = [Path(p) for p in package_paths]
+    for var in PACKAGE_PATH_VARS:
+        roots += [Path(p) for p in os.environ.get(var, "").split(os.pathsep) if p]
+    return roots + list(Path(urdf).resolve().parents)
 
-    The chain runs from the root link to ``tip`` (default: ``tool0`` if
-    present, else the only leaf).  Public joint coordinates are the URDF's.
-    URDF has no joint stiffness: pass ``stiffness`` or set it later with
-    :meth:`Robot.with_stiffness`.
+
+def resolve_mesh(filename: str, urdf: Path, package_paths=()) -> tuple[Path | None, list[Path]]:
+    """The file a URDF mesh name refers to, and every place that was tried.
+
+    >>> p, tried = resolve_mesh("package://demo_support/meshes/a.stl", Path("/nowhere/demo_support/urdf/r.urdf"))
+    >>> p, Path("/nowhere/demo_support/meshes/a.stl") in tried
+    (None, True)
     """
-    where = str(path)
+    if filename.startswith("package://"):
+        pkg, _, rest = filename[len("package://"):].partition("/")
+        tried = []
+        for root in package_roots(urdf, package_paths):
+            cands = ([root / rest] if root.name == pkg else []) + [root / pkg / rest]
+            for c in cands:
+                tried.append(c)
+                if c.is_file():
+                    return c, tried
+        return None, tried
+    if filename.startswith("file://"):
+        filename = filename[len("file://"):]
+    elif "://" in filename:
+        raise InputError(f"{urdf}: mesh {filename!r}: only package://, file:// and plain paths are understood")
+    c = Path(filename)
+    c = c if c.is_absolute() else Path(urdf).parent / c
+    return (c if c.is_file() else None), [c]
+
+
+def _parse(path: Path):
+    import yourdfpy
+    text = read_text_file(path, "URDF file")
     try:
-        root = ET.parse(path).getroot()
-    except FileNotFoundError:
-        raise InputError(f"{where}: file not found") from None
-    except ET.ParseError as exc:
-        raise InputError(f"{where}: XML error: {exc}") from None
-    joints = {j.find("child").get("link"): j for j in root.findall("joint")}
-    links = {lk.get("name"): lk for lk in root.findall("link")}
-    parents = {j.find("parent").get("link") for j in joints.values()}
+        import io
+        return yourdfpy.URDF.load(io.StringIO(text), build_scene_graph=False, load_meshes=False,
+                                  load_collision_meshes=False).robot
+    except Exception as exc:           # lxml and yourdfpy raise many kinds on malformed files
+        raise InputError(f"{path}: not a valid URDF: {type(exc).__name__}: {str(exc)[:160]}") from None
+
+
+def _check_joint(j, where: str) -> None:
+    if not j.parent or not j.child:
+        raise InputError(f"{where}: joint {j.name!r} has no {'parent' if not j.parent else 'child'} link")
+    O = np.asarray(j.origin if j.origin is not None else np.eye(4), float)
+    if not np.all(np.isfinite(O)):
+        raise InputError(f"{where}: joint {j.name!r}: origin has non-finite values")
+    if j.type in ("revolute", "continuous"):
+        a = np.asarray(j.axis if j.axis is not None else [1.0, 0.0, 0.0], float)
+        if a.shape != (3,) or not np.all(np.isfinite(a)) or np.linalg.norm(a) < 1e-12:
+            raise InputError(f"{where}: joint {j.name!r}: axis must be a finite non-zero vector, got {a.tolist()}")
+
+
+def _chain_joints(robot, where: str, tip: str | None) -> list:
+    links = {lk.name for lk in robot.links}
+    by_child = {}
+    for j in robot.joints:
+        _check_joint(j, where)
+        for end in (j.parent, j.child):
+            if end not in links:
+                raise InputError(f"{where}: joint {j.name!r} names link {end!r}, which the URDF does not define")
+        if j.child in by_child:
+            raise InputError(f"{where}: link {j.child!r} has two parent joints ({by_child[j.child].name!r}, {j.name!r})")
+        by_child[j.child] = j
+    parents = {j.parent for j in robot.joints}
+    leaves = sorted(lk for lk in links if lk not in parents)
     if tip is None:
-        tip = "tool0" if "tool0" in links else None
-        leaves = [lk for lk in links if lk not in parents]
-        if tip is None:
-            if len(leaves) != 1:
-                raise InputError(f"{where}: several leaf links {leaves}; name the tip link")
+        if "tool0" in links:
+            tip = "tool0"
+        elif len(leaves) == 1:
             tip = leaves[0]
+        else:
+            raise InputError(f"{where}: several leaf links {leaves}; choose the tip link (tip=… / --tip)")
     if tip not in links:
-        raise InputError(f"{where}: tip link {tip!r} not found")
-    path_joints = []
-    cur = tip
-    while cur in joints:
-        path_joints.append(joints[cur])
-        cur = joints[cur].find("parent").get("link")
-    path_joints.reverse()
+        raise InputError(f"{where}: tip link {tip!r} not found; links: {', '.join(sorted(links))}")
+    chain, cur, seen = [], tip, {tip}
+    while cur in by_child:
+        j = by_child[cur]
+        chain.append(j)
+        cur = j.parent
+        if cur in seen:
+            raise InputError(f"{where}: the joints form a cycle through link {cur!r}")
+        seen.add(cur)
+    return chain[::-1]
+
+
+def load_urdf(path: Path, tip: str | None = None, stiffness=None, package_paths=(), meshes: bool = True) -> Robot:
+    """Load a serial chain from a URDF file (root link → ``tip``, default ``tool0`` or the only leaf).
+
+    Public joint coordinates are the URDF's.  URDF has no joint stiffness: pass
+    ``stiffness (n,) [N·m/rad]`` or set it later with :meth:`Robot.with_stiffness`.
+
+    >>> import stiffpose as sp
+    >>> r = load_urdf(sp.data_root() / "scenarios/robots/fanuc_m10ia/m10ia.urdf")
+    >>> r.n, len(r.meshes), r.collision_checked
+    (6, 7, True)
+    """
+    path = Path(path)
+    where = str(path)
+    robot = _parse(path)
+    path_joints = _chain_joints(robot, where, tip)
     names, lower, upper, vel = [], [], [], []
     T_acc = np.eye(4)            # fixed transform accumulated since the last moving frame
     F, T_base, A_prev = [], None, None
     for j in path_joints:
-        jt = j.get("type")
-        child = j.find("child").get("link")
-        O = _origin(j)
-        if jt == "fixed":
+        O = np.asarray(j.origin if j.origin is not None else np.eye(4), float)
+        if j.mimic is not None:
+            raise InputError(f"{where}: joint {j.name!r} mimics {j.mimic.joint!r}: mimic joints are not supported "
+                             f"(every joint of the chain must move on its own)")
+        if j.type == "fixed":
             T_acc = T_acc @ O
-        elif jt == "revolute":
-            lim = j.find("limit")
-            if lim is None or lim.get("lower") is None or lim.get("upper") is None:
-                raise InputError(f"{where}: joint {j.get('name')!r} has no limits")
-            ax = j.find("axis")
-            u = [float(v) for v in (ax.get("xyz") if ax is not None else "1 0 0").split()]
-            A = _z_to(u)
-            G = T_acc @ O @ transform(A)
-            if T_base is None:
-                T_base = G
-            else:
-                F.append(transform(A_prev.T) @ G)
-            A_prev = A
-            T_acc = np.eye(4)
-            names.append(j.get("name"))
-            lower.append(float(lim.get("lower")))
-            upper.append(float(lim.get("upper")))
-            vel.append(float(lim.get("velocity", "nan")))
-        else:
-            raise InputError(f"{where}: joint {j.get('name')!r} has type {jt!r}; only revolute and "
+            continue
+        if j.type not in ("revolute", "continuous"):
+            raise InputError(f"{where}: joint {j.name!r} has type {j.type!r}; only revolute, continuous and "
                              f"fixed joints are supported")
-        cur = child
+        lim = j.limit
+        if j.type == "continuous":
+            lo, hi = CONTINUOUS_RANGE
+        elif lim is None or lim.lower is None or lim.upper is None:
+            raise InputError(f"{where}: joint {j.name!r} has no <limit lower=… upper=…>")
+        else:
+            lo, hi = float(lim.lower), float(lim.upper)
+        A = _z_to(j.axis if j.axis is not None else [1.0, 0.0, 0.0])
+        G = T_acc @ O @ transform(A)
+        if T_base is None:
+            T_base = G
+        else:
+            F.append(transform(A_prev.T) @ G)
+        A_prev, T_acc = A, np.eye(4)
+        names.append(j.name)
+        lower.append(lo)
+        upper.append(hi)
+        vel.append(float(lim.velocity) if lim is not None and lim.velocity else np.nan)
     if not names:
-        raise InputError(f"{where}: no revolute joints between the root and {tip!r}")
+        raise InputError(f"{where}: no revolute joints between the root and {path_joints[-1].child if path_joints else tip!r}")
     F.append(transform(A_prev.T) @ T_acc)
-    T_last_flange = np.eye(4)
-    # link frames relative to body frames: walk again, accumulating fixed offsets
-    meshes = []
-    rel = {path_joints[0].find("parent").get("link"): (0, inv_transform(T_base))}
+    found = _meshes(robot, path_joints, T_base, path, package_paths) if meshes else []
+    vel_a = np.asarray(vel)
+    return make_robot(robot.name or path.stem, names, T_base, F, np.ones(len(names)), np.zeros(len(names)),
+                      np.eye(4), lower, upper, None if np.any(np.isnan(vel_a)) else vel_a,
+                      None if stiffness is None else np.asarray(stiffness, float),
+                      "user" if stiffness is not None else "", found, None, where)
+
+
+def _meshes(robot, path_joints, T_base, path: Path, package_paths) -> list:
+    """Every collision mesh of the chain's links, placed in its body frame."""
+    rel = {path_joints[0].parent: (0, inv_transform(T_base))}
     bi = 0
     for j in path_joints:
-        child = j.find("child").get("link")
-        parent = j.find("parent").get("link")
-        b, Lp = rel[parent]
-        if j.get("type") == "fixed":
-            rel[child] = (b, Lp @ _origin(j))
+        b, Lp = rel[j.parent]
+        O = np.asarray(j.origin if j.origin is not None else np.eye(4), float)
+        if j.type == "fixed":
+            rel[j.child] = (b, Lp @ O)
         else:
             bi += 1
-            ax = j.find("axis")
-            u = [float(v) for v in (ax.get("xyz") if ax is not None else "1 0 0").split()]
-            rel[child] = (bi, transform(_z_to(u).T))
+            rel[j.child] = (bi, transform(_z_to(j.axis if j.axis is not None else [1.0, 0.0, 0.0]).T))
+    links = {lk.name: lk for lk in robot.links}
+    out = []
     for lname, (b, L) in rel.items():
-        lk = links.get(lname)
-        if lk is None:
-            continue
-        for col in lk.findall("collision"):
-            g = col.find("geometry/mesh")
-            if g is None:
+        for col in links[lname].collisions:
+            g = col.geometry
+            if g is None or g.mesh is None:
                 continue
-            fn = g.get("filename", "")
-            mp = (Path(path).parent / fn) if "://" not in fn else None
-            if mp is None or not mp.is_file():
-                continue
-            meshes.append(Mesh(lname, b, mp, L @ _origin(col)))
-    vel_a = np.asarray(vel)
-    return make_robot(root.get("name", Path(path).stem), names, T_base, F,
-                       np.ones(len(names)), np.zeros(len(names)), T_last_flange, lower, upper,
-                       None if np.any(np.isnan(vel_a)) else vel_a,
-                       None if stiffness is None else np.asarray(stiffness, float),
-                       "user" if stiffness is not None else "", meshes, None, where)
-
+            mp, tried = resolve_mesh(g.mesh.filename, path, package_paths)
+            if mp is None:
+                raise InputError(f"{path}: link {lname!r}: collision mesh {g.mesh.filename!r} not found (tried "
+                                 + ", ".join(str(t) for t in tried[:6]) + (" …" if len(tried) > 6 else "")
+                                 + "); give a package path (--package-path, $STIFFPOSE_PACKAGE_PATH) or load with "
+                                   "meshes=False (no collision checks)")
+            s = g.mesh.scale
+            scale = (1.0, 1.0, 1.0) if s is None else tuple(float(v) for v in np.broadcast_to(np.asarray(s, float), (3,)))
+            if not all(np.isfinite(scale)) or min(scale) <= 0:
+                raise InputError(f"{path}: link {lname!r}: mesh scale must be positive, got {s}")
+            O = np.asarray(col.origin if col.origin is not None else np.eye(4), float)
+            out.append(Mesh(lname, b, mp, L @ O, scale))
+    return out
