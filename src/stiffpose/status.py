@@ -30,6 +30,11 @@ class Status(str, Enum):
     ERROR = "error"
 
     @property
+    def answered(self) -> bool:
+        """True for every status that carries an answer (all but INFEASIBLE and ERROR)."""
+        return self not in (Status.INFEASIBLE, Status.ERROR)
+
+    @property
     def exit_code(self) -> int:
         """The CLI's exit code for this outcome (docs/file-formats.md, "Exit codes")."""
         return EXIT_CODES[self]

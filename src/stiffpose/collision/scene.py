@@ -98,8 +98,8 @@ class CollisionScene:
         ks = [len(b.radii) for b in self.bodies]
         self._seg = np.concatenate([[0], np.cumsum(ks)[:-1]])
         self._owner = np.repeat(np.arange(len(self.bodies)), ks)
-        self._loc = np.concatenate([b.centres for b in self.bodies])           # (K, 3) local
-        self._rad = np.concatenate([b.radii for b in self.bodies])             # (K,)
+        self._loc = np.concatenate([b.centres for b in self.bodies] or [np.zeros((0, 3))])   # (K, 3) local
+        self._rad = np.concatenate([b.radii for b in self.bodies] or [np.zeros(0)])         # (K,)
         boxes = [j for j, s in enumerate(self.static) if s.box_half is not None]
         self._boxes = boxes
         self._box_R = np.stack([self.static[j].T_local[:3, :3] for j in boxes]) if boxes else np.zeros((0, 3, 3))
@@ -123,6 +123,9 @@ class CollisionScene:
         Returns ``(obstacle (N, P_o), self (N, P_s))`` [m]; the true distance of a
         pair is never below its bound.
         """
+        if not self.bodies:                                              # nothing moves that has geometry
+            n = len(np.asarray(q).reshape(-1, self.robot.n))
+            return np.zeros((n, 0)), np.zeros((n, 0))
         P = self.body_poses(q)                                           # (N, B, 4, 4)
         N, B = P.shape[:2]
         Po = P[:, self._owner]                                           # (N, K, 4, 4)

@@ -42,7 +42,7 @@ def fields(d, where: str, required=(), optional=(), what: str = "key") -> dict:
     """Check that ``d`` is a table holding every ``required`` key and nothing unknown."""
     if not isinstance(d, dict):
         raise InputError(f"{where}: expected a table, got {_show(d)}")
-    known = tuple(required) + tuple(optional)
+    known = tuple(dict.fromkeys(tuple(required) + tuple(optional)))
     for k in d:
         if k not in known:
             raise InputError(f"{where}: unknown {what} '{k}'{suggest(k, known)}; expected {', '.join(known)}")

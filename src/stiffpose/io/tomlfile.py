@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import tomllib
 from pathlib import Path
 
@@ -27,4 +28,4 @@ def resolve(base: Path, rel: str, where: str = "path") -> Path:
     if not isinstance(rel, str) or not rel.strip():
         raise InputError(f"{where}: expected a file path, got {rel!r}")
     p = Path(rel)
-    return p if p.is_absolute() else Path(base).parent / p
+    return p if p.is_absolute() else Path(os.path.normpath(Path(base).parent / p))

@@ -53,6 +53,10 @@ DIMENSIONS = MappingProxyType({
 })
 
 
+def _a(word: str) -> str:
+    return "an" if word[0] in "aeiou" else "a"
+
+
 def lookup(unit, where: str = "unit") -> tuple[float, str]:
     """``(factor to SI, dimension)`` of a unit; exact spelling first, then case-insensitive."""
     if not isinstance(unit, str):
@@ -74,8 +78,8 @@ def factor(unit, where: str = "unit", dimension: str | None = None) -> float:
     """SI factor of ``unit``; with ``dimension`` the unit must be of that dimension."""
     f, dim = lookup(unit, where)
     if dimension is not None and dim != dimension:
-        raise InputError(f"{where}: {unit!r} is a{'n' if dim[0] in 'aeiou' else ''} {dim} unit, expected a "
-                         f"{dimension} unit ({DIMENSIONS[dimension]})")
+        raise InputError(f"{where}: {unit!r} is {_a(dim)} {dim} unit, expected {_a(dimension)} {dimension} unit "
+                         f"({DIMENSIONS[dimension]})")
     return f
 
 

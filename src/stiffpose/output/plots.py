@@ -9,7 +9,6 @@ from pathlib import Path
 import numpy as np
 
 from stiffpose.io.files import write_atomic
-from stiffpose.status import Status
 
 
 def _fig():
@@ -97,7 +96,7 @@ MAX_BARS = 60
 
 def _plot_posture_summary(results, path, title: str) -> Path:
     plt = _fig()
-    ok = [r for r in results if r.status is Status.OPTIMAL]
+    ok = [r for r in results if r.status.answered]
     fig, ax = plt.subplots(figsize=(7, 4.2))
     for lab, f, col in (("fixed γ = 0 (dissertation)", lambda r: r.baselines.get("fixed_gamma"), "0.7"),
                         ("stiffpose", lambda r: r.objective, "tab:blue")):
@@ -128,7 +127,7 @@ def plot_postures(results, path, title: str = "") -> Path:
     ax.bar(x - w, vals(lambda r: r.baselines.get("fixed_gamma")), w, label="fixed γ = 0 (dissertation)", color="0.7")
     ax.bar(x, vals(lambda r: r.baselines.get("coarse_20deg")), w, label="coarse γ, 20° steps", color="0.45")
     ax.bar(x + w, vals(lambda r: r.objective), w, label="stiffpose", color="tab:blue")
-    bad = [i for i, r in enumerate(results) if r.status is not Status.OPTIMAL]
+    bad = [i for i, r in enumerate(results) if not r.status.answered]
     for i in bad:
         ax.text(i, 0, "infeasible", rotation=90, ha="center", va="bottom", color="tab:red")
     ax.set_xticks(x, names, rotation=45 if len(results) > 8 else 0)

@@ -142,7 +142,7 @@ def evaluate_placement(problem: PlacementProblem, pose, baselines: bool = False)
     for h in problem.world_holes(pose):
         r = plan_posture(scene, h, objective=problem.posture_objective, refine=False, baselines=baselines)
         res.append(r)
-        if r.status is not Status.OPTIMAL:
+        if not r.status.answered:
             return np.inf, res, f"hole {h.name!r}: {r.reason}"
     vals = np.array([r.objective for r in res])
     return float(vals.max() if problem.objective == "max" else vals.mean()), res, ""

@@ -226,7 +226,7 @@ def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0
     obj = float(obj)
     br = int(sr.branch[di, 0, s])
     return PostureResult(
-        Status.OPTIMAL, "", hole, objective, q=q, objective=obj, deflection=dt, clearance=rep.clearance,
+        *_verified_status(robot), hole, objective, q=q, objective=obj, deflection=dt, clearance=rep.clearance,
         closest=tuple(rep.closest),
         margins={"wrist_deg": float(np.rad2deg(np.arcsin(min(1.0, w_)))), "shoulder_m": float(s_),
                  "elbow_deg": float(np.rad2deg(e_)), "self_distance_m": rep.self_distance,
@@ -236,6 +236,14 @@ def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0
         gamma=float(matrix_to_abg(T[:3, :3])[2]), axis=d,
         tilt_deg=float(np.rad2deg(np.arccos(np.clip(d @ n_ref, -1, 1)))) if hole.axis is not None else 0.0,
         baselines=baselines, refined=refined, refine_status=rstatus, candidates=n_cand)
+
+
+def _verified_status(robot):
+    """OPTIMAL only when every moving body was checked on meshes; a robot without a collision
+    model gets FEASIBLE and says why (never "verified" for what was not checked)."""
+    if robot.collision_checked:
+        return Status.OPTIMAL, ""
+    return Status.FEASIBLE, "links not collision-checked: the robot has no collision meshes"
 
 
 def plan_postures(scene, holes, objective: str = "norm", tilt_deg: float = 0.0, progress: bool = False,

@@ -19,7 +19,6 @@ from stiffpose.planning.placement import PlacementProblem, PlacementResult, plac
 from stiffpose.problems.base import Problem, Result
 from stiffpose.problems.common import hole_defaults, kv_table, scenario_of
 from stiffpose.problems.posture import OBJECTIVES, posture_table
-from stiffpose.status import Status
 
 KIND = "placement"
 KEYS = ("scenario", "worktable", "defaults", "holes", "search")
@@ -42,7 +41,7 @@ class PlacementOutcome(Result):
 
     def tables(self) -> list:
         r, p = self.placement, self.spec
-        if r.status is not Status.OPTIMAL:
+        if not r.status.answered:
             return []
         x, y, yaw = r.pose
         nv = r.naive.get("objective_m")
@@ -55,7 +54,7 @@ class PlacementOutcome(Result):
                 posture_table(list(r.holes), f"{p.name}: hole postures at the chosen placement")]
 
     def figures(self, out_dir: Path) -> list[Path]:
-        if self.placement.status is not Status.OPTIMAL:
+        if not self.placement.status.answered:
             return []
         from stiffpose.output.plots import plot_placement
         return [plot_placement(self.spec, self.placement, Path(out_dir) / "floor.png",

@@ -21,7 +21,7 @@ from stiffpose.planning.holes import hole_from_table, read_holes
 from stiffpose.planning.posture import plan_postures
 from stiffpose.problems.base import Problem, Result
 from stiffpose.problems.common import fmt, hole_defaults, scenario_of
-from stiffpose.status import Status, worst
+from stiffpose.status import worst
 
 KIND = "posture"
 KEYS = ("scenario", "objective", "tilt_deg", "length_unit", "defaults", "holes", "holes_csv")
@@ -42,7 +42,7 @@ def posture_table(results, title: str) -> Table:
 
     for r in results:
         load = f"{fmt(r.hole.thrust, '.0f')}, {fmt(r.hole.torque, '.1f')}"
-        if r.status is not Status.OPTIMAL:
+        if not r.status.answered:
             t.add_row(r.hole.name, r.status.value, r.reason, "", "", load, "", "", "", "", "")
             continue
         t.add_row(r.hole.name, r.status.value, r.branch_name, fmt(np.rad2deg(r.gamma), ".1f"),
@@ -66,7 +66,7 @@ class PostureBatch(Result):
 
     def tables(self) -> list:
         if len(self.results) > 200:
-            ok = [r for r in self.results if r.status is Status.OPTIMAL]
+            ok = [r for r in self.results if r.status.answered]
             d = np.array([r.objective for r in ok]) * 1e6
             rows = [("holes", str(len(self.results))), ("planned", str(len(ok)))]
             if len(ok):
@@ -91,7 +91,7 @@ class PostureProblem(Problem):
     def solve(self, progress: bool = False, **options) -> PostureBatch:
         rs = tuple(plan_postures(self.scenario, self.holes, objective=self.objective, tilt_deg=self.tilt_deg,
                                  progress=progress, **options))
-        bad = [f"{r.hole.name or 'hole'}: {r.reason}" for r in rs if r.status is not Status.OPTIMAL]
+        bad = [f"{r.hole.name or 'hole'}: {r.reason}" for r in rs if not r.status.answered]
         return PostureBatch(worst(r.status for r in rs), ("no feasible posture for " + "; ".join(bad)) if bad else "",
                             results=rs, title=f"{self.name}: {self.scenario.name}")
 
