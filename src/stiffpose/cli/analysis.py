@@ -3,18 +3,18 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Optional
+from typing import List, Optional
 
 import numpy as np
 import typer
 
-from stiffpose.cli.common import JSON, OUT, ROBOT, TOOL_RPY, TOOL_XYZ, emit, out, out_dir, out_file, parse_vec, \
+from stiffpose.cli.common import PKG, TIP, JSON, OUT, ROBOT, TOOL_RPY, TOOL_XYZ, emit, out, out_dir, out_file, parse_vec, \
     positive, robot_from
 from stiffpose.errors import InfeasibleError, InputError
 from stiffpose.problems.common import kv_table, xyz
 
 
-def workspace(robot: str = ROBOT, samples: int = typer.Option(100_000, help="Joint-space samples."),
+def workspace(robot: str = ROBOT, tip: Optional[str] = TIP, package_path: Optional[List[Path]] = PKG, samples: int = typer.Option(100_000, help="Joint-space samples."),
               method: str = typer.Option("random", help="random | grid (n steps per joint)"),
               seed: int = typer.Option(0, help="Random seed (≥ 0)."),
               plot: Optional[Path] = typer.Option(None, help="Figure to write (.png, .pdf or .svg)."),
@@ -23,7 +23,7 @@ def workspace(robot: str = ROBOT, samples: int = typer.Option(100_000, help="Joi
               capability_plot: Optional[Path] = typer.Option(None, help="Figure of the capability map (.png)."),
               voxel: float = typer.Option(0.05, help="Capability-map voxel size [m] (≥ 0.01)."),
               directions: int = typer.Option(50, help="Capability-map tool directions per voxel (≥ 1)."),
-              json: bool = JSON, out_dir_: Optional[Path] = OUT):
+              json: bool = JSON, out_dir_: Optional[str] = OUT):
     """Workspace cloud: reachable vs near-singular samples (3-D and top/front/side views)."""
     from stiffpose.analysis.workspace import capability_map, workspace_cloud
     from stiffpose.problems.workspace import WorkspaceResult
@@ -39,7 +39,7 @@ def workspace(robot: str = ROBOT, samples: int = typer.Option(100_000, help="Joi
         raise InputError(f"--voxel: expected a size in [0.01, 1] m, got {voxel}")
     if capability_plot is not None and capability is None:
         raise InputError("--capability-plot: give --capability FILE.npz too (the map it draws)")
-    r = robot_from(robot, None, None, False)
+    r = robot_from(robot, None, None, False, tip, package_path)
     c = workspace_cloud(r, samples, method, rng=seed)
     res = WorkspaceResult(Status.OPTIMAL, robot=r.name, cloud=c)
     d = res.to_dict()
@@ -59,7 +59,7 @@ def workspace(robot: str = ROBOT, samples: int = typer.Option(100_000, help="Joi
             out.print(t)
 
 
-def zone(point: str = typer.Option(..., help="Point x,y,z in world [m]."), robot: str = ROBOT,
+def zone(point: str = typer.Option(..., help="Point x,y,z in world [m]."), robot: str = ROBOT, tip: Optional[str] = TIP, package_path: Optional[List[Path]] = PKG,
          wrench: Optional[str] = typer.Option(None, help="Load in tool axes Fx,Fy,Fz,Mx,My,Mz [N, N·m], "
                                                          "e.g. 0,0,-250,0,0,-3 for drilling."),
          step: float = typer.Option(5.0, help="Grid step [deg]."),
@@ -68,7 +68,7 @@ def zone(point: str = typer.Option(..., help="Point x,y,z in world [m]."), robot
          plot: Optional[Path] = typer.Option(None, help="Figure to write (.png, .pdf or .svg)."),
          scenario: Optional[Path] = typer.Option(None, help="A cell file: its robot, tool, margins, and "
                                                              "collisions (self, floor, obstacles) count too."),
-         json: bool = JSON, out_dir_: Optional[Path] = OUT):
+         json: bool = JSON, out_dir_: Optional[str] = OUT):
     """Exact α/β dexterous zone at a point (all branches, limits, singularity margins[, collisions])."""
     from stiffpose.analysis.zone import dexterous_zone
     folder = out_dir(out_dir_)
@@ -82,7 +82,7 @@ def zone(point: str = typer.Option(..., help="Point x,y,z in world [m]."), robot
         with out.status(f"dexterous zone at {p.tolist()} with the collisions of {sc.name}…"):
             z = dexterous_zone(sc, p, step, w, objective=objective)
     else:
-        r = robot_from(robot, tool_xyz, tool_rpy, False)
+        r = robot_from(robot, tool_xyz, tool_rpy, False, tip, package_path)
         z = dexterous_zone(r, p, step, w, objective=objective)
     res = {"robot": r.name, **z.to_dict()}
     emit(res, json, folder)

@@ -25,6 +25,9 @@ err = Console(stderr=True)
 JSON = typer.Option(False, "--json", help="Print one JSON object on stdout instead of tables.")
 OUT = typer.Option(None, "--out", help="Folder for result files: result.json first (atomically), then figures.")
 ROBOT = typer.Option("fanuc_m10ia", "--robot", help="Bundled robot name, robot .toml or .urdf path.")
+TIP = typer.Option(None, "--tip", help="URDF: the tip link of the chain (default tool0, or the only leaf).")
+PKG = typer.Option(None, "--package-path", help="URDF: a folder holding ROS packages for package:// meshes "
+                                                 "(repeatable; also $STIFFPOSE_PACKAGE_PATH, $ROS_PACKAGE_PATH).")
 DEG = typer.Option(False, "--deg", help="Angles in degrees (input and output); radians otherwise.")
 QARG = typer.Argument(..., help="Joint angles q1,…,q6 (URDF convention), in radians unless --deg.")
 TOOL_XYZ = typer.Option(None, help="TCP position in tool0 [m], x,y,z.")
@@ -82,9 +85,11 @@ def positive(value: Optional[int], name: str) -> Optional[int]:
     return value
 
 
-def robot_from(name: str, tool_xyz: Optional[str], tool_rpy: Optional[str], deg: bool):
+def robot_from(name: str, tool_xyz: Optional[str], tool_rpy: Optional[str], deg: bool, tip=None,
+               package_path=None):
+    """The robot of a command's --robot (and --tip, --package-path for URDFs), with its --tool-* TCP."""
     from stiffpose.robot import load_robot
-    r = load_robot(name)
+    r = load_robot(name, tip=tip, package_paths=package_path or ())
     if tool_xyz or tool_rpy:
         xyz = parse_vec(tool_xyz or "0,0,0", 3, "--tool-xyz")
         rpy = parse_vec(tool_rpy or "0,0,0", 3, "--tool-rpy")
@@ -102,7 +107,7 @@ def _writable_folder(p: Path, what: str) -> None:
         raise InputError(f"{what} {p}: cannot write into {a} (permission denied)")
 
 
-def out_dir(path: Optional[Path], name: str = "--out") -> Optional[Path]:
+def out_dir(path, name: str = "--out") -> Optional[Path]:
     """Check an output folder before any work: not empty, not a file, writable."""
     if path is None:
         return None

@@ -3,18 +3,18 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Optional
+from typing import List, Optional
 
 import numpy as np
 import typer
 
-from stiffpose.cli.common import JSON, OUT, ROBOT, emit, finish, out, out_dir, out_file, parse_vec, positive
+from stiffpose.cli.common import PKG, TIP, JSON, OUT, ROBOT, emit, finish, out, out_dir, out_file, parse_vec, positive
 from stiffpose.errors import InputError
 
 
-def _robot(robot: str, stiffness: Optional[str]):
+def _robot(robot: str, stiffness: Optional[str], tip=None, package_path=None):
     from stiffpose.robot import load_robot
-    r = load_robot(robot)
+    r = load_robot(robot, tip=tip, package_paths=package_path or ())
     if stiffness:
         r = r.with_stiffness(parse_vec(stiffness, r.n, "--stiffness"), source="--stiffness")
     return r
@@ -23,7 +23,7 @@ def _robot(robot: str, stiffness: Optional[str]):
 STIFFNESS = typer.Option(None, help="Joint stiffness k1,…,kn [N·m/rad]: the prior (URDF robots have none).")
 
 
-def simulate(robot: str = ROBOT, grid: str = typer.Option("thesis", help="Test grid: thesis (125 points)."),
+def simulate(robot: str = ROBOT, tip: Optional[str] = TIP, package_path: Optional[List[Path]] = PKG, grid: str = typer.Option("thesis", help="Test grid: thesis (125 points)."),
              postures: Optional[Path] = typer.Option(None, help="Or a CSV of postures q1..qn [rad] with optional "
                                                                "per-row loads fx..mz [N, N·m] (varied wrenches)."),
              noise: str = typer.Option("thesis", help="thesis | tracker | none"),
@@ -31,7 +31,7 @@ def simulate(robot: str = ROBOT, grid: str = typer.Option("thesis", help="Test g
              seed: int = typer.Option(0, help="Random seed (≥ 0)."),
              stiffness: Optional[str] = STIFFNESS,
              output: Optional[Path] = typer.Option(None, "-o", "--output", help="Measurement CSV to write."),
-             json: bool = JSON, out_dir_: Optional[Path] = OUT):
+             json: bool = JSON, out_dir_: Optional[str] = OUT):
     """Synthetic measurements of the dissertation's rig (VJM model plus its noise)."""
     from stiffpose.identification import simulate_measurements, thesis_postures, write_measurements
     from stiffpose.identification.io import read_postures
@@ -41,7 +41,7 @@ def simulate(robot: str = ROBOT, grid: str = typer.Option("thesis", help="Test g
     output = out_file(output, "-o", (".csv",)) if output is not None else folder / "measurements.csv"
     if seed < 0:
         raise InputError(f"--seed: expected an integer ≥ 0, got {seed}")
-    r = _robot(robot, stiffness)
+    r = _robot(robot, stiffness, tip, package_path)
     if postures is not None:
         q, w = read_postures(postures, r.n)
         w = parse_vec(wrench, 6, "--wrench") if w is None else w
@@ -56,10 +56,10 @@ def simulate(robot: str = ROBOT, grid: str = typer.Option("thesis", help="Test g
         out.print(f"wrote {m.m} measurements to {output}")
 
 
-def identify(data: Path = typer.Argument(..., help="Measurement CSV."), robot: str = ROBOT,
+def identify(data: Path = typer.Argument(..., help="Measurement CSV."), robot: str = ROBOT, tip: Optional[str] = TIP, package_path: Optional[List[Path]] = PKG,
              method: str = typer.Option("all", help="mp | wls | bounded | ridge | all"),
              stiffness: Optional[str] = STIFFNESS,
-             json: bool = JSON, out_dir_: Optional[Path] = OUT):
+             json: bool = JSON, out_dir_: Optional[str] = OUT):
     """Identify joint stiffness from measurements; compare the estimators."""
     from stiffpose.identification import identify as _identify, read_measurements
     from stiffpose.problems.identification import batch
@@ -67,27 +67,27 @@ def identify(data: Path = typer.Argument(..., help="Measurement CSV."), robot: s
     folder = out_dir(out_dir_)
     if method not in METHODS + ("all",):
         raise InputError(f"--method: expected one of {', '.join(METHODS)} or all, got {method!r}")
-    r = _robot(robot, stiffness)
+    r = _robot(robot, stiffness, tip, package_path)
     r.require_stiffness()
     meas = read_measurements(data, r.n)
     res = _identify(meas, r, method)
     finish(batch(r, res if isinstance(res, tuple) else (res,), f"{data}: {meas.m} measurements"), json, folder)
 
 
-def design(robot: str = ROBOT, candidates: Optional[Path] = typer.Option(
+def design(robot: str = ROBOT, tip: Optional[str] = TIP, package_path: Optional[List[Path]] = PKG, candidates: Optional[Path] = typer.Option(
                None, help="Candidate tests: a CSV of q1..qn [rad] and fx..mz [N, N·m] (default: the thesis grid "
                           "under --wrench)."),
            m: int = typer.Option(20, "--tests", help="How many tests to choose."),
            wrench: str = typer.Option("0,0,-60,0,0,0", help="Load of the default candidates [N, N·m]."),
            stiffness: Optional[str] = STIFFNESS,
-           json: bool = JSON, out_dir_: Optional[Path] = OUT):
+           json: bool = JSON, out_dir_: Optional[str] = OUT):
     """Choose the most informative tests (D-optimal) from candidate poses and loads."""
     from stiffpose.identification import design_experiment, thesis_postures
     from stiffpose.identification.io import read_postures
     from stiffpose.problems.common import kv_table
     folder = out_dir(out_dir_)
     positive(m, "--tests")
-    r = _robot(robot, stiffness)
+    r = _robot(robot, stiffness, tip, package_path)
     r.require_stiffness()
     if candidates is not None:
         q, w = read_postures(candidates, r.n)

@@ -3,14 +3,14 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Optional
+from typing import List, Optional
 
 import numpy as np
 import typer
 from rich.table import Table
 
 from stiffpose import frames
-from stiffpose.cli.common import DEG, JSON, OUT, QARG, ROBOT, TOOL_RPY, TOOL_XYZ, emit, err, out, out_dir, \
+from stiffpose.cli.common import PKG, TIP, DEG, JSON, OUT, QARG, ROBOT, TOOL_RPY, TOOL_XYZ, emit, err, out, out_dir, \
     parse_vec, robot_from
 from stiffpose.errors import InfeasibleError, InputError
 from stiffpose.problems.common import fmt, kv_table
@@ -21,10 +21,10 @@ def _angles(deg: bool):
     return (np.rad2deg, "deg") if deg else ((lambda x: np.asarray(x, float)), "rad")
 
 
-def _robot_q(robot, tool_xyz, tool_rpy, deg, q):
+def _robot_q(robot, tool_xyz, tool_rpy, deg, q, tip=None, package_path=None):
     """The robot (with its tool), the joint vector in SI, and whether it is inside the limits
     (a warning names the joints outside, e.g. degrees typed without --deg)."""
-    r = robot_from(robot, tool_xyz, tool_rpy, deg)
+    r = robot_from(robot, tool_xyz, tool_rpy, deg, tip, package_path)
     qv = parse_vec(q, r.n, "q")
     qs = np.deg2rad(qv) if deg else qv
     outside = [j for j in range(r.n) if not r.lower[j] <= qs[j] <= r.upper[j]]
@@ -47,12 +47,12 @@ def _pose_table(T: np.ndarray, deg: bool, title: str) -> Table:
     return t
 
 
-def fk(q: str = QARG, robot: str = ROBOT, deg: bool = DEG,
+def fk(q: str = QARG, robot: str = ROBOT, tip: Optional[str] = TIP, package_path: Optional[List[Path]] = PKG, deg: bool = DEG,
        tool_xyz: Optional[str] = TOOL_XYZ, tool_rpy: Optional[str] = TOOL_RPY,
-       json: bool = JSON, out_dir_: Optional[Path] = OUT):
+       json: bool = JSON, out_dir_: Optional[str] = OUT):
     """Forward kinematics: the TCP pose in world for joint angles q."""
     folder = out_dir(out_dir_)
-    r, qv, inside = _robot_q(robot, tool_xyz, tool_rpy, deg, q)
+    r, qv, inside = _robot_q(robot, tool_xyz, tool_rpy, deg, q, tip, package_path)
     T = r.fk(qv)
     f, u = _angles(deg)
     emit({"robot": r.name, "q": f(qv), "within_limits": inside, "T_world_tcp": T, "xyz": T[:3, 3],
@@ -65,12 +65,12 @@ def fk(q: str = QARG, robot: str = ROBOT, deg: bool = DEG,
 def ik(xyz: str = typer.Argument(..., help="TCP position x,y,z in world [m]."),
        rpy: Optional[str] = typer.Option(None, help="TCP orientation roll,pitch,yaw (URDF) [rad, or deg with --deg]."),
        abg: Optional[str] = typer.Option(None, help="Tool direction α,β and roll γ (docs/method.md §5)."),
-       robot: str = ROBOT, deg: bool = DEG,
+       robot: str = ROBOT, tip: Optional[str] = TIP, package_path: Optional[List[Path]] = PKG, deg: bool = DEG,
        tool_xyz: Optional[str] = TOOL_XYZ, tool_rpy: Optional[str] = TOOL_RPY,
-       json: bool = JSON, out_dir_: Optional[Path] = OUT):
+       json: bool = JSON, out_dir_: Optional[str] = OUT):
     """Inverse kinematics: every solution inside the joint limits (all branches and windings)."""
     folder = out_dir(out_dir_)
-    r = robot_from(robot, tool_xyz, tool_rpy, deg)
+    r = robot_from(robot, tool_xyz, tool_rpy, deg, tip, package_path)
     p = parse_vec(xyz, 3, "xyz")
     if rpy and abg:
         raise InputError("--rpy and --abg: give one orientation, not both")
@@ -102,14 +102,14 @@ def ik(xyz: str = typer.Argument(..., help="TCP position x,y,z in world [m]."),
 
 def deflection(q: str = QARG,
                wrench: str = typer.Option(..., help="Load on the tool Fx,Fy,Fz,Mx,My,Mz [N, N·m], world axes."),
-               robot: str = ROBOT, deg: bool = DEG,
+               robot: str = ROBOT, tip: Optional[str] = TIP, package_path: Optional[List[Path]] = PKG, deg: bool = DEG,
                complementary: bool = typer.Option(False, help="Include the load-dependent K_X."),
                tool_xyz: Optional[str] = TOOL_XYZ, tool_rpy: Optional[str] = TOOL_RPY,
-               json: bool = JSON, out_dir_: Optional[Path] = OUT):
+               json: bool = JSON, out_dir_: Optional[str] = OUT):
     """Predicted TCP deflection (VJM model) of a posture under a load."""
     from stiffpose.analysis.stiffness import deflection as _defl
     folder = out_dir(out_dir_)
-    r, qv, inside = _robot_q(robot, tool_xyz, tool_rpy, deg, q)
+    r, qv, inside = _robot_q(robot, tool_xyz, tool_rpy, deg, q, tip, package_path)
     w = parse_vec(wrench, 6, "--wrench")
     dt = _defl(r, qv, w, complementary=complementary)
     f, u = _angles(deg)

@@ -14,7 +14,7 @@ from stiffpose.errors import InputError
 def solve(problem: str = typer.Argument(..., help="A problem file, or a bundled problem's name (drill_posture)."),
           workers: Optional[int] = typer.Option(None, help="Worker processes where the kind uses them "
                                                           "(placement; default all cores)."),
-          json: bool = JSON, out_dir_: Optional[Path] = OUT):
+          json: bool = JSON, out_dir_: Optional[str] = OUT):
     """Run any problem file (kind = posture | placement | kinematics | identification | zone | workspace).
 
     Writes result.json and the kind's figures to --out (default out/<problem name>/).
@@ -37,7 +37,7 @@ def posture(hole: Optional[str] = typer.Option(None, help="Hole point x,y,z in w
             torque: float = typer.Option(0.0, help="Drilling torque [N·m]."),
             objective: str = typer.Option("norm", help="norm | lateral | worst_case"),
             tilt: float = typer.Option(0.0, help="Tilt tolerance cone around --axis [deg]."),
-            json: bool = JSON, out_dir_: Optional[Path] = OUT):
+            json: bool = JSON, out_dir_: Optional[str] = OUT):
     """Plan the least-deflection drilling posture for one hole or a hole list."""
     from stiffpose.io.paths import data_root
     from stiffpose.planning.holes import read_holes
@@ -68,7 +68,7 @@ def posture(hole: Optional[str] = typer.Option(None, help="Hole point x,y,z in w
 def place(problem: str = typer.Argument(..., help="A placement problem file (or bundled name)."),
           plot: Optional[Path] = typer.Option(None, help="Floor heat map to write (.png, .pdf or .svg)."),
           workers: Optional[int] = typer.Option(None, help="Worker processes (default: all cores)."),
-          json: bool = JSON, out_dir_: Optional[Path] = OUT):
+          json: bool = JSON, out_dir_: Optional[str] = OUT):
     """Place the worktable so the whole hole pattern is drilled with the least predicted deflection."""
     from stiffpose.problems import load_problem
     from stiffpose.problems.placement import PlacementJob

@@ -217,5 +217,7 @@ def _meshes(robot, path_joints, T_base, path: Path, package_paths) -> list:
             if not all(np.isfinite(scale)) or min(scale) <= 0:
                 raise InputError(f"{path}: link {lname!r}: mesh scale must be positive, got {s}")
             O = np.asarray(col.origin if col.origin is not None else np.eye(4), float)
+            if not np.all(np.isfinite(O)):
+                raise InputError(f"{path}: link {lname!r}: collision origin has non-finite values")
             out.append(Mesh(lname, b, mp, L @ O, scale))
     return out
