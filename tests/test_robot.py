@@ -95,3 +95,27 @@ def test_bad_robot_files(tmp_path, edit, msg):
 def test_unknown_robot_name():
     with pytest.raises(ValueError, match="unknown robot 'kuka'"):
         sp.load_robot("kuka")
+
+
+def test_replace_gives_a_consistent_robot():
+    """The derived chain, wrist structure and OPW frames follow every field (no desync)."""
+    from dataclasses import replace
+    from stiffpose.frames import transform
+    r = sp.load_robot("fanuc_m10ia")
+    T = transform(p=[0.0, 0.05, 0.22])
+    q = np.array([0.1, 0.2, -0.3, 0.4, 0.5, 0.6])
+    a = replace(r, T_flange_tcp=T)
+    np.testing.assert_allclose(a.fk(q), r.fk(q) @ T, atol=1e-12)
+    np.testing.assert_allclose(a.fk(a.ik(a.fk(q)).q), np.broadcast_to(a.fk(q), (len(a.ik(a.fk(q))), 4, 4)),
+                               atol=1e-9)
+    b = replace(r, T_world_base=transform(p=[1.0, 0.0, 0.0]))
+    np.testing.assert_allclose(b.fk(q)[:3, 3], r.fk(q)[:3, 3] + [1.0, 0, 0], atol=1e-12)
+    with pytest.raises(ValueError, match="lower .* must be < upper"):
+        replace(r, lower=r.upper)
+    with pytest.raises(ValueError):
+        r.lower[0] = 5.0                        # the model's arrays are read-only
+
+
+def test_pools_start_clean():
+    from stiffpose.pools import pool_context
+    assert pool_context().get_start_method() in ("forkserver", "spawn")

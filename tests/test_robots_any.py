@@ -177,3 +177,16 @@ def test_several_leaves_need_a_tip(tmp_path):
     with pytest.raises(ValueError, match="several leaf links .*choose the tip link"):
         sp.load_robot(p)
     assert sp.load_robot(p, tip="flange").n == 2 and sp.load_robot(p, tip="cam").n == 1
+
+
+@pytest.mark.parametrize("body, msg", [
+    ('<joint name="j1" type="revolute"><parent link="a"/><axis xyz="0 0 1"/></joint>', "joint 'j1' has no <child link"),
+    ('<joint type="fixed"><parent link="a"/><child link="b"/></joint>', "joint #1 has no name"),
+    ('<joint name="j1" type="fixed"><parent link="a"/><child link="b"/></joint>'
+     '<joint name="j2" type="fixed"><parent link="b"/><child link="a"/></joint>', "the joints form a cycle"),
+])
+def test_urdf_structure_errors(tmp_path, body, msg):
+    p = tmp_path / "c.urdf"
+    p.write_text(f'<robot name="c"><link name="a"/><link name="b"/>{body}</robot>')
+    with pytest.raises(ValueError, match=msg):
+        sp.load_robot(p)

@@ -73,9 +73,27 @@ def resolve_mesh(filename: str, urdf: Path, package_paths=()) -> tuple[Path | No
     return (c if c.is_file() else None), [c]
 
 
+def _precheck(text: str, where: str) -> None:
+    """Name the element yourdfpy would stumble over: a joint without a name, parent or child link."""
+    import xml.etree.ElementTree as ET
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as exc:
+        raise InputError(f"{where}: XML error: {exc}") from None
+    for i, j in enumerate(root.findall("joint")):
+        name = j.get("name")
+        if not name:
+            raise InputError(f"{where}: joint #{i + 1} has no name")
+        for end in ("parent", "child"):
+            e = j.find(end)
+            if e is None or not e.get("link"):
+                raise InputError(f"{where}: joint {name!r} has no <{end} link=…>")
+
+
 def _parse(path: Path):
     import yourdfpy
     text = read_text_file(path, "URDF file")
+    _precheck(text, str(path))
     try:
         import io
         return yourdfpy.URDF.load(io.StringIO(text), build_scene_graph=False, load_meshes=False,
@@ -109,6 +127,8 @@ def _chain_joints(robot, where: str, tip: str | None) -> list:
         by_child[j.child] = j
     parents = {j.parent for j in robot.joints}
     leaves = sorted(lk for lk in links if lk not in parents)
+    if not leaves and robot.joints:
+        raise InputError(f"{where}: the joints form a cycle (every link is some joint's parent)")
     if tip is None:
         if "tool0" in links:
             tip = "tool0"
