@@ -19,7 +19,7 @@ from stiffpose.errors import InfeasibleError, InputError, SolverError, Stiffpose
 from stiffpose.io.files import dumps, write_atomic
 from stiffpose.status import EXIT_INPUT, EXIT_SOLVER, Status
 
-out = Console(markup=False, width=None if sys.stdout.isatty() else 150)
+out = Console(markup=False, width=None if sys.stdout.isatty() else 172)
 err = Console(stderr=True)
 
 JSON = typer.Option(False, "--json", help="Print one JSON object on stdout instead of tables.")

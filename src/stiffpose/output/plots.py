@@ -203,11 +203,12 @@ def plot_capability(cmap, path, title: str = "") -> Path:
     c, f, h = cmap.centres, cmap.fraction, cmap.voxel
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.8))
     for ax, (i, j), lab in zip(axes, ((0, 1), (0, 2)), ("top view: x, y [m]", "side view: x, z [m]")):
-        keys = np.round(c[:, [i, j]] / h).astype(int)
+        lo = c[:, [i, j]].min(axis=0)
+        keys = np.round((c[:, [i, j]] - lo) / h).astype(int)          # voxel indices, not rounded coordinates
         uk, inv = np.unique(keys, axis=0, return_inverse=True)
         best = np.zeros(len(uk))
         np.maximum.at(best, inv.ravel(), f)
-        sc = ax.scatter(uk[:, 0] * h, uk[:, 1] * h, c=100 * best, s=12, marker="s", cmap="viridis", vmin=0, vmax=100)
+        sc = ax.scatter(lo[0] + uk[:, 0] * h, lo[1] + uk[:, 1] * h, c=100 * best, s=12, marker="s", cmap="viridis", vmin=0, vmax=100)
         ax.set_aspect("equal")
         ax.set_title(lab, fontsize=9)
         ax.grid(alpha=0.3)

@@ -29,28 +29,36 @@ OBJECTIVES = ("norm", "lateral", "worst_case")
 
 
 def posture_table(results, title: str) -> Table:
-    """One row per hole: status, branch, γ, q, the load, the deflection and its gains, clearance."""
+    """One row per hole: status, branch, γ, q, the deflection and its gains, clearance, closest pair.
+
+    The load used is in the title when every hole has the same, else in a column of its own."""
+    loads = {(r.hole.thrust, r.hole.torque) for r in results}
+    same = len(loads) == 1
+    if same and results:
+        f, m = next(iter(loads))
+        title = f"{title} — load: thrust {fmt(f, '.0f')} N, torque {fmt(m, '.1f')} N·m along the drilling axis"
     t = Table(title=title)
-    for c, j in (("hole", "left"), ("status", "left"), ("branch", "left"), ("γ [deg]", "right"),
-                 ("q [deg]", "left"), ("load F [N], M [N·m]", "right"), ("deflection [µm]", "right"),
-                 ("vs fixed γ", "right"), ("vs 20° search", "right"), ("clearance [mm]", "right"),
-                 ("closest pair", "left")):
-        t.add_column(c, justify=j)
+    cols = [("hole", "left"), ("status", "left"), ("branch", "left"), ("γ [deg]", "right"), ("q [deg]", "left")]
+    cols += [] if same else [("F [N], M [N·m]", "right")]
+    cols += [("δ [µm]", "right"), ("vs fixed γ", "right"), ("vs 20° search", "right"),
+             ("clear. [mm]", "right"), ("closest pair", "left")]
+    for c, j in cols:
+        t.add_column(c, justify=j, no_wrap=c != "closest pair", min_width=27 if c == "closest pair" else None)
 
     def pct(g):
         return "–" if g is None else f"{100 * g + 0.0:+.1f} %" if abs(g) >= 5e-4 else "0.0 %"
 
     for r in results:
-        load = f"{fmt(r.hole.thrust, '.0f')}, {fmt(r.hole.torque, '.1f')}"
+        load = [] if same else [f"{fmt(r.hole.thrust, '.0f')}, {fmt(r.hole.torque, '.1f')}"]
         if not r.status.answered:
-            t.add_row(r.hole.name, r.status.value, r.reason, "", "", load, "", "", "", "", "")
+            t.add_row(r.hole.name, r.status.value, r.reason, "", "", *load, "", "", "", "", "")
             continue
         t.add_row(r.hole.name, r.status.value, r.branch_name, fmt(np.rad2deg(r.gamma), ".1f"),
-                  " ".join(fmt(v, ".0f") for v in np.rad2deg(r.q)), load, f"{r.objective * 1e6:.2f}",
+                  " ".join(fmt(v, ".0f") for v in np.rad2deg(r.q)), *load, f"{r.objective * 1e6:.2f}",
                   pct(r.gain("fixed_gamma")), pct(r.gain("coarse_20deg")), f"{r.clearance * 1e3:.1f}",
                   " ↔ ".join(r.closest))
-    t.caption = ("load: thrust along the drilling axis and torque about it; vs …: reduction of the predicted "
-                 "deflection against that baseline")
+    t.caption = ("δ: predicted TCP deflection (the objective); vs …: its reduction against that baseline; "
+                 "clear.: least distance of any moving body to an obstacle")
     return t
 
 
