@@ -105,6 +105,7 @@ def test_cli_simulate_identify(tmp_path):
     import json
     d = json.loads(res.stdout)
     assert [x["method"] for x in d["results"]] == ["mp", "wls", "bounded", "ridge"]
+    assert all(all(x["identifiable"]) for x in d["results"]) and d["status"] == "optimal"   # the README's example
     res = r.invoke(app, ["identify", str(out), "--method", "lasso"])
     assert res.exit_code == 2 and "--method" in res.stderr
 
@@ -234,3 +235,17 @@ def test_unknown_sigma_intervals_match_known_sigma(robot, rig):
     wa, wb = np.log(a.ci[:, 1] / a.ci[:, 0]), np.log(b.ci[:, 1] / b.ci[:, 0])
     np.testing.assert_allclose(wb, wa, rtol=0.25)
     assert b.residual_rms_m == pytest.approx(5e-6, rel=0.1)          # the tracker's 5 µm
+
+
+def test_cli_simulates_varied_wrenches_from_a_postures_csv(tmp_path, robot):
+    g = np.random.default_rng(5)
+    q = g.uniform(robot.lower, robot.upper, (40, 6)) * 0.8
+    w = np.hstack([g.normal(0, 300, (40, 3)), g.normal(0, 20, (40, 3))])
+    p = tmp_path / "tests.csv"
+    p.write_text("q1,q2,q3,q4,q5,q6,fx,fy,fz,mx,my,mz\n" + "\n".join(",".join(map(str, row.tolist())) for row in np.hstack([q, w])) + "\n")
+    out = tmp_path / "m.csv"
+    res = CliRunner().invoke(app, ["simulate", "--postures", str(p), "--noise", "none", "-o", str(out)])
+    assert res.exit_code == 0, res.stderr
+    m = sp.read_measurements(out)
+    np.testing.assert_allclose(m.wrench, w)
+    np.testing.assert_allclose(m.deflection, sp.deflection(robot, q, w), atol=1e-15)

@@ -9,6 +9,7 @@ from conftest import ROOT
 def test_ik_demo_problem():
     res = sp.solve(ROOT / "problems/ik_demo.toml")
     assert res.status is sp.Status.OPTIMAL
+    assert [t["count"] for t in res.targets] == [6, 12, 16, 20]        # the file's comment
     for t in res.targets:
         assert t["count"] > 0
         assert t["max_position_error_m"] < 1e-9 and t["max_rotation_error_rad"] < 1e-9

@@ -190,3 +190,17 @@ def test_urdf_structure_errors(tmp_path, body, msg):
     p.write_text(f'<robot name="c"><link name="a"/><link name="b"/>{body}</robot>')
     with pytest.raises(ValueError, match=msg):
         sp.load_robot(p)
+
+
+def test_bundled_irb2400_is_the_docs_example():
+    """docs/robots.md: home flange at x = 0.940 m, z = 1.455 m; 7 solutions straight down at (0.9, 0, 0.8)."""
+    r = sp.load_robot("abb_irb2400")
+    p = OPW_SETS["abb_irb2400"]
+    np.testing.assert_allclose(r.fk(np.zeros(6)), opw_fk(p, public_to_opw(p, np.zeros(6))), atol=1e-12)
+    np.testing.assert_allclose(r.fk(np.zeros(6))[:3, 3], [0.940, 0.0, 1.455], atol=1e-12)
+    T = np.eye(4)
+    T[:3, :3] = sp.abg_to_matrix(0.0, -np.pi / 2, 0.0)
+    T[:3, 3] = [0.9, 0.0, 0.8]
+    s = r.ik(T)
+    assert len(s) == 7 and s.complete
+    assert r.stiffness is None and not r.collision_checked

@@ -143,3 +143,21 @@ def test_python_identify_accepts_all():
     w = np.tile([[100.0, -80.0, -300.0, 5.0, -4.0, 3.0]], (len(q), 1))
     res = sp.identify(sp.simulate_measurements(r, q, w, noise="none"), r, "all")
     assert [x.method for x in res] == ["mp", "wls", "bounded", "ridge"]
+
+
+def test_the_limits_docs_state_are_the_code_s():
+    from stiffpose.analysis.workspace import BYTES_PER_SAMPLE, MAX_SAMPLES
+    from stiffpose.analysis.zone import MAX_CELLS
+    from stiffpose.collision.geometry import MAX_MESH_BYTES
+    from stiffpose.io.files import MAX_TEXT_BYTES
+    from stiffpose.io.schema import MAX_MAGNITUDE
+    from stiffpose.planning.hole import MAX_LOAD
+    from stiffpose.problems.placement import MAX_SAMPLES as MAX_PLACEMENT
+    from stiffpose.scenario import MAX_EXTENT
+    text = " ".join((ROOT / "docs/file-formats.md").read_text().split())
+    assert f"`samples` ≤ {MAX_SAMPLES:,} (≈ {BYTES_PER_SAMPLE} B each)" in text
+    assert f"≥ {np.sqrt(180 * 360 / MAX_CELLS):.1f}° (≤ {MAX_CELLS:,} directions)" in text
+    assert f"`search.samples` ≤ {MAX_PLACEMENT:,}" in text
+    assert f"at most {MAX_TEXT_BYTES // 2 ** 20} MiB of UTF-8" in text and f"{MAX_MESH_BYTES // 2 ** 20} MiB (no" in text
+    assert MAX_MAGNITUDE == 1e12 and "10¹² in magnitude" in text
+    assert MAX_EXTENT == 1e3 and "1 km" in text and MAX_LOAD == 1e7 and "10⁷ N" in text
