@@ -83,45 +83,49 @@ def _where(where: str, key: str) -> str:
     return f"{where}.{key}" if ": " in where else f"{where}: {key}"
 
 
+def _get(d: dict, key: str, where: str, default, what: str):
+    """The value of ``key``, the default when absent, or an error naming what is missing."""
+    if key in d:
+        return d[key]
+    if default is REQUIRED:
+        raise InputError(f"{where}: missing key '{key}' ({what})")
+    return default
+
+
+def _in_range(w: str, v, shown, lo, hi, what: str):
+    if lo is not None and v < lo or hi is not None and v > hi:
+        raise InputError(f"{w}: expected {what} in [{lo if lo is not None else '-inf'}, "
+                         f"{hi if hi is not None else 'inf'}], got {_show(shown)}")
+    return v
+
+
 def number(d: dict, key: str, where: str, default=REQUIRED, *, positive: bool = False,
            nonneg: bool = False, lo: float | None = None, hi: float | None = None) -> float:
     """A finite number within bounds (``lo``/``hi`` inclusive)."""
-    w = _where(where, key)
     if key not in d:
-        if default is REQUIRED:
-            raise InputError(f"{where}: missing key '{key}' (a number)")
-        return default
-    v = d[key]
-    if not isinstance(v, (int, float)) or isinstance(v, bool):
-        raise InputError(f"{w}: expected a number, got {_show(v)}")
-    v = float(v)
+        return _get(d, key, where, default, "a number")
+    w, raw = _where(where, key), d[key]
+    if not isinstance(raw, (int, float)) or isinstance(raw, bool):
+        raise InputError(f"{w}: expected a number, got {_show(raw)}")
+    v = float(raw)
     if not math.isfinite(v) or abs(v) > MAX_MAGNITUDE:
-        raise InputError(f"{w}: expected a finite number of magnitude ≤ {MAX_MAGNITUDE:g}, got {_show(d[key])}")
+        raise InputError(f"{w}: expected a finite number of magnitude ≤ {MAX_MAGNITUDE:g}, got {_show(raw)}")
     if positive and v <= 0:
-        raise InputError(f"{w}: expected a positive number, got {_show(d[key])}")
+        raise InputError(f"{w}: expected a positive number, got {_show(raw)}")
     if nonneg and v < 0:
-        raise InputError(f"{w}: expected a number ≥ 0, got {_show(d[key])}")
-    if lo is not None and v < lo or hi is not None and v > hi:
-        raise InputError(f"{w}: expected a number in [{lo if lo is not None else '-inf'}, "
-                         f"{hi if hi is not None else 'inf'}], got {_show(d[key])}")
-    return v
+        raise InputError(f"{w}: expected a number ≥ 0, got {_show(raw)}")
+    return _in_range(w, v, raw, lo, hi, "a number")
 
 
 def integer(d: dict, key: str, where: str, default=REQUIRED, *, lo: int | None = None,
             hi: int | None = None) -> int:
     """An integer within bounds (``hi`` bounds the work a file can ask for)."""
-    w = _where(where, key)
     if key not in d:
-        if default is REQUIRED:
-            raise InputError(f"{where}: missing key '{key}' (an integer)")
-        return default
-    v = d[key]
+        return _get(d, key, where, default, "an integer")
+    w, v = _where(where, key), d[key]
     if not isinstance(v, int) or isinstance(v, bool):
         raise InputError(f"{w}: expected an integer, got {_show(v)}")
-    if lo is not None and v < lo or hi is not None and v > hi:
-        raise InputError(f"{w}: expected an integer in [{lo if lo is not None else '-inf'}, "
-                         f"{hi if hi is not None else 'inf'}], got {_show(v)}")
-    return v
+    return _in_range(w, v, v, lo, hi, "an integer")
 
 
 def string(d: dict, key: str, where: str, default=REQUIRED, choices=None) -> str:

@@ -243,8 +243,7 @@ class Robot:
         >>> np.round(r.fk(np.zeros(6))[:3, 3], 6) + 0.0
         array([1.11, 0.  , 1.25])
         """
-        T = check_transform(T_flange_tcp, "T_flange_tcp")
-        return replace(self, T_flange_tcp=T)
+        return replace(self, T_flange_tcp=T_flange_tcp)          # checked in __post_init__
 
     def with_base(self, T_world_base) -> "Robot":
         """The same robot standing at ``T_world_base (4, 4) [m]`` in the world.
@@ -254,8 +253,7 @@ class Robot:
         >>> np.round(r.fk(np.zeros(6))[:3, 3], 6) + 0.0
         array([1.89, 0.  , 1.25])
         """
-        T = check_transform(T_world_base, "T_world_base")
-        return replace(self, T_world_base=T)
+        return replace(self, T_world_base=T_world_base)
 
     def with_stiffness(self, k, source: str = "user") -> "Robot":
         """The same robot with joint stiffness ``k (n,) [N·m/rad]``.
