@@ -11,7 +11,7 @@ import typer
 from stiffpose.cli.common import PKG, TIP, JSON, OUT, ROBOT, TOOL_RPY, TOOL_XYZ, emit, out, out_dir, out_file, parse_vec, \
     positive, robot_from
 from stiffpose.errors import InfeasibleError, InputError
-from stiffpose.problems.common import kv_table, xyz
+from stiffpose.problems.common import fmt, kv_table, xyz
 
 
 def workspace(robot: str = ROBOT, tip: Optional[str] = TIP, package_path: Optional[List[Path]] = PKG, samples: int = typer.Option(100_000, help="Joint-space samples."),
@@ -96,11 +96,11 @@ def zone(point: str = typer.Option(..., help="Point x,y,z in world [m]."), robot
                 ("collisions", f"checked in {z.scene}" if z.scene else "not checked (robot alone)")]
         if z.thesis is not None:
             rows += [("dissertation estimate covers", f"{res['thesis']['fraction']:.1%} of the sphere"),
-                     ("β range of the estimate [deg]", " … ".join(f"{v:.1f}" for v in np.rad2deg(z.thesis.beta_range)))]
+                     ("β range of the estimate [deg]", " … ".join(fmt(v, ".1f") for v in np.rad2deg(z.thesis.beta_range)))]
         d = res.get("best")
         if d:
             rows += [("least deflection [µm]", f"{d['deflection_m'] * 1e6:.2f}"),
-                     ("at α, β, γ [deg]", f"{d['alpha_deg']:.1f}, {d['beta_deg']:.1f}, {d['gamma_deg']:.1f}"),
+                     ("at α, β, γ [deg]", ", ".join(fmt(d[k], ".1f") for k in ("alpha_deg", "beta_deg", "gamma_deg"))),
                      ("worst reachable deflection [µm]", f"{np.nanmax(z.deflection) * 1e6:.2f}")]
         out.print(kv_table(f"{r.name}: dexterous zone at {xyz(p)} m ({step:g}° grid)", rows))
     if not z.reachable.any():

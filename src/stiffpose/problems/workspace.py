@@ -10,7 +10,7 @@ import numpy as np
 from stiffpose.analysis.workspace import MAX_SAMPLES, WorkspaceCloud, workspace_cloud
 from stiffpose.io import schema
 from stiffpose.problems.base import Problem, Result
-from stiffpose.problems.common import kv_table, robot_of
+from stiffpose.problems.common import fmt, kv_table, robot_of
 from stiffpose.robot import Robot
 from stiffpose.status import Status
 
@@ -29,7 +29,7 @@ class WorkspaceResult(Result):
     def tables(self) -> list:
         c = self.cloud
         rows = [("samples", str(len(c.points))), ("near-singular fraction", f"{c.singular.mean():.1%}")]
-        rows += [(f"{a} range [m]", f"{c.points[:, k].min():.3f} … {c.points[:, k].max():.3f}")
+        rows += [(f"{a} range [m]", f"{fmt(c.points[:, k].min())} … {fmt(c.points[:, k].max())}")
                  for k, a in enumerate("xyz")]
         rows.append(("max distance from base origin [m]", f"{np.linalg.norm(c.points, axis=1).max():.3f}"))
         return [kv_table(f"{self.robot}: workspace", rows)]

@@ -12,7 +12,7 @@ from stiffpose.analysis.zone import MAX_CELLS, dexterous_zone
 from stiffpose.errors import InputError
 from stiffpose.io import schema
 from stiffpose.problems.base import Problem, Result
-from stiffpose.problems.common import robot_of, xyz
+from stiffpose.problems.common import fmt, robot_of, xyz
 from stiffpose.robot import Robot
 from stiffpose.status import Status
 
@@ -40,7 +40,7 @@ class ZoneBatch(Result):
             t.add_row(xyz(z.point), f"{z.fraction:.1%}", f"{th['fraction']:.1%}" if z.thesis else "–",
                       f"{th['exact_fraction_inside_thesis']:.0%}" if z.thesis and z.thesis.mask.any() else "–",
                       f"{b['deflection_m'] * 1e6:.2f}" if b else "–",
-                      f"{b['alpha_deg']:.0f}, {b['beta_deg']:.0f}" if b else "–")
+                      f"{fmt(b['alpha_deg'], '.0f')}, {fmt(b['beta_deg'], '.0f')}" if b else "–")
         return [t]
 
     def figures(self, out_dir: Path) -> list[Path]:
