@@ -1,0 +1,1 @@
+"""Figures (matplotlib): workspace, capability map, zones, postures, floor maps."""

@@ -1,1 +1,1 @@
-"""Planners: drilling posture and worktable placement."""
+"""Drilling posture planning and worktable placement."""
