@@ -105,6 +105,11 @@ def timings(robot, repeats=20):
             sp.identify(meas, robot, m)
             ts.append(time.perf_counter() - t)
         print(f"  {m:8s} {statistics.median(ts) * 1e3:8.2f} ms")
+    for m in ("bounded", "ridge"):
+        t = time.perf_counter()
+        sp.identify(meas, robot, m, bootstrap=50, rng=0)
+        tb = time.perf_counter() - t
+        print(f"  {m} with bootstrap=50: {tb * 1e3 / 50:.1f} ms per re-solve")
     g = np.random.default_rng(2)
     qc = g.uniform(robot.lower, robot.upper, (2000, 6))
     qc = qc[sp.singularity_margins(robot, qc).ok()][:1000]
@@ -118,7 +123,7 @@ def timings(robot, repeats=20):
     for label, wg in (("60 N axial (its loads)", np.tile([0, 0, -60.0, 0, 0, 0], (125, 1))),
                       ("varied wrenches", wc[:125])):
         M = sp.identification.design.information(robot, qg, wg, sigma=(5e-6, np.deg2rad(0.001))).sum(0)
-        _, cg, seg = sp.identification.design._summary(M)
+        _, cg, seg = sp.identification.design.summary(M)
         print(f"  dissertation grid, 125 tests, {label}: cond {cg:.3g}; relative se "
               + " ".join(f"{v:.2g}" for v in seg))
 

@@ -38,6 +38,7 @@ def main():
     ap.add_argument("--n", type=int, default=100_000)
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--peer-n", type=int, default=2000, help="poses for the (per-pose looped) peers")
+    ap.add_argument("--numeric", type=int, default=20, help="poses for the numerical IK (URDF robot, no OPW)")
     a = ap.parse_args()
     robot = sp.load_robot("fanuc_m10ia")
     rng = np.random.default_rng(0)
@@ -86,6 +87,11 @@ def main():
         rows.append(("pinocchio FK + Jacobian (per call)", us(median_time(pin_fk_jac, 3), len(qp))))
     except Exception as exc:  # pragma: no cover
         rows.append((f"pinocchio unavailable ({type(exc).__name__})", float("nan")))
+    if a.numeric:
+        ru = sp.load_robot(URDF)                              # the same robot without its OPW parameters
+        Tn = T[: a.numeric]
+        t = median_time(lambda: ru.ik(Tn), 1) / len(Tn)
+        print(f"numerical IK (Levenberg–Marquardt, {len(Tn)} poses, URDF without OPW): {t:.2f} s per pose")
     print(f"N = {a.n}, repeats = {a.repeats}, medians in µs per pose")
     ref = {"FK": t_fk, "Jacobian": t_j, "jacob0": t_j, "fkine": t_fk, "ik_LM": t_ik, "IK": t_ik}
     for name, t in rows:

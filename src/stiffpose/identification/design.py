@@ -40,7 +40,7 @@ def information(robot, q, wrench, sigma=(1e-4, 1e-3), rows: int = 6, prior=None)
     return np.swapaxes(At, -1, -2) @ At
 
 
-def _summary(M_sum):
+def summary(M_sum):
     """(log det, condition number of B̃, relative standard errors) of an information matrix."""
     s, V = np.linalg.eigh(M_sum)
     null = s <= 1e-12 * s.max()
@@ -140,5 +140,5 @@ def design_experiment(robot, candidates, m: int, sigma=(1e-4, 1e-3), rows: int =
         if not improved:
             break
     idx = np.array(sorted(chosen))
-    logdet, cond, se = _summary(Mi[idx].sum(0))
+    logdet, cond, se = summary(Mi[idx].sum(0))
     return DesignResult(idx, wts, logdet, cond, se)

@@ -1,9 +1,9 @@
 """Units at file boundaries: every unit has a dimension, and a field asks for one.
 
-Inside the code everything is SI (m, rad, N, N·m, N·m/rad).  A unit is looked up
-exactly first (``"nm"`` is a nanometre, ``"Nm"`` a newton-metre), then
-case-insensitively if that is unambiguous; a unit of another dimension than the
-field's is an error, never a silent conversion.
+Inside the code everything is SI (m, rad, N, N·m, N·m/rad).  A unit is spelled
+exactly (``"nm"`` is a nanometre, ``"Nm"`` a newton-metre, ``"mm"`` never ``"Mm"``);
+lower-case newton spellings (``n*m``, ``kn``) are aliases; a unit of another
+dimension than the field's is an error, never a silent conversion.
 
 >>> to_si(100.0, "mm", dimension="length")
 0.1
@@ -46,6 +46,9 @@ UNITS = MappingProxyType({
     **_spellings({"N*m/rad": 1.0, "kN*m/rad": 1e3, "MN*m/rad": 1e6, "N*m/deg": 1.0 / _DEG}, "stiffness"),
     **_spellings({"rad/s": 1.0, "deg/s": _DEG}, "angular velocity"),
 })
+#: lower-case newton spellings read as the SI ones (lower-case n is never a unit on its own)
+ALIASES = MappingProxyType({u.replace("N", "n"): u for u in UNITS
+                            if "N" in u and not u.startswith("MN") and u.replace("N", "n") not in UNITS})
 #: what each dimension is called in messages, with its usual units
 DIMENSIONS = MappingProxyType({
     "length": "m, mm, cm, um, nm", "angle": "rad, deg, mrad, urad", "force": "N, kN",
@@ -58,18 +61,20 @@ def _a(word: str) -> str:
 
 
 def lookup(unit, where: str = "unit") -> tuple[float, str]:
-    """``(factor to SI, dimension)`` of a unit; exact spelling first, then case-insensitive."""
+    """``(factor to SI, dimension)`` of a unit, spelled exactly (SI prefixes are case-sensitive:
+    ``mm`` is not ``Mm``); lower-case newton spellings (``n*m``, ``kn``) are accepted as aliases,
+    ``NM`` (nm or N·m?) is refused."""
     if not isinstance(unit, str):
         raise InputError(f"{where}: expected a unit name (a string), got {unit!r}")
     key = unit.strip()
     if key in UNITS:
         return UNITS[key]
-    hits = {k: v for k, v in UNITS.items() if k.lower() == key.lower()}
-    kinds = {v for v in hits.values()}
-    if len(kinds) == 1:
-        return next(iter(kinds))
-    if len(kinds) > 1:
-        raise InputError(f"{where}: unit {unit!r} is ambiguous ({', '.join(sorted(hits))}); write it exactly")
+    if key in ALIASES:
+        return UNITS[ALIASES[key]]
+    close = sorted(k for k in UNITS if k.lower() == key.lower())
+    if close:
+        raise InputError(f"{where}: unit {unit!r} is ambiguous or mis-cased (did you mean {' or '.join(close)}?); "
+                         f"units are case-sensitive")
     raise InputError(f"{where}: unknown unit {unit!r}; known: "
                      + "; ".join(f"{d}: {u}" for d, u in DIMENSIONS.items()))
 
