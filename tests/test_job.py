@@ -1,0 +1,136 @@
+"""The drilling job's pieces against independent truths: compensation against an equilibrium solved
+here on the URDF's own FK (finite differences, scipy), ruckig move times against closed-form
+trapezoids, the ladder and the order against brute force over every order and every choice."""
+
+import itertools
+
+import numpy as np
+import pytest
+from scipy.optimize import fsolve
+
+import oracle
+import stiffpose as sp
+from conftest import ROOT
+from stiffpose.job.compensate import compensate
+from stiffpose.job.ladder import shortest_path
+from stiffpose.job.order import tsp_order
+from stiffpose.job.sequence import hole_candidates, sequence
+from stiffpose.job.timing import MotionLimits, limits_of, move_time
+
+
+def _loaded_tcp(q, w, k):
+    """Loaded TCP position by the URDF oracle: solve k δθ = J_fd(q + δθ)ᵀ w, then FK(q + δθ)."""
+    f = lambda d: k * d - oracle.jacobian_fd(q + d).T @ w
+    d = fsolve(f, np.zeros(6), xtol=1e-12)
+    return oracle.tcp_pose(q + d)[:3, 3]
+
+
+@pytest.mark.parametrize("q", [[0.1, 0.3, -0.2, 0.0, -1.1, 0.4], [-0.6, 0.5, -0.4, 0.3, -0.9, 1.0]])
+def test_compensated_posture_lands_on_the_hole_under_load(q):
+    r = sp.load_robot("fanuc_m10ia")
+    w = np.array([20.0, -10.0, 250.0, 0.0, 0.0, 3.0])
+    c = compensate(r, q, w)
+    target = oracle.tcp_pose(np.asarray(q))[:3, 3]
+    before = np.linalg.norm(_loaded_tcp(np.asarray(q), w, r.stiffness) - target)
+    after = np.linalg.norm(_loaded_tcp(c.q_command, w, r.stiffness) - target)
+    assert c.converged and before > 2e-5
+    assert after < 1e-6 + 1e-7                   # 1 µm, plus the oracle's finite-difference error
+    assert c.error_before == pytest.approx(before, rel=1e-3)
+
+
+def test_compensation_says_when_it_did_not_converge():
+    r = sp.load_robot("fanuc_m10ia")
+    c = compensate(r, [0.1, 0.3, -0.2, 0.0, -1.1, 0.4], [0, 0, 250.0, 0, 0, 3.0], max_iter=0)
+    assert not c.converged and c.error_after == c.error_before
+
+
+def _trapezoid(d, v, a):
+    """Rest-to-rest time with velocity v and acceleration a (infinite jerk): closed form."""
+    return d / v + v / a if d >= v * v / a else 2 * np.sqrt(d / a)
+
+
+@pytest.mark.parametrize("d, v, a", [(2.0, 1.0, 1.0), (0.3, 1.0, 1.0), (1.5, 3.0, 10.0), (0.01, 3.67, 14.7)])
+def test_move_time_is_the_time_optimal_profile(d, v, a):
+    lim = MotionLimits([v], [a], [1e9])
+    assert move_time(lim, [0.0], [d]) == pytest.approx(_trapezoid(d, v, a), rel=1e-6)
+
+
+def test_joints_are_synchronised_to_the_slowest():
+    lim = MotionLimits([1.0, 2.0], [1.0, 5.0], [1e9, 1e9])
+    t = move_time(lim, [0.0, 0.0], [2.0, 0.1])
+    assert t == pytest.approx(max(_trapezoid(2.0, 1.0, 1.0), _trapezoid(0.1, 2.0, 5.0)), rel=1e-6)
+
+
+def test_limits_come_from_the_robot():
+    r = sp.load_robot("fanuc_m10ia")
+    lim = limits_of(r, ramp_s=0.5, jerk_s=0.1, speed=0.5)
+    np.testing.assert_allclose(lim.velocity, 0.5 * r.velocity)
+    np.testing.assert_allclose(lim.acceleration, r.velocity)
+    np.testing.assert_allclose(lim.jerk, 10 * r.velocity)
+
+
+def test_ladder_equals_brute_force():
+    g = np.random.default_rng(4)
+    K = [3, 4, 2, 5]
+    start = g.uniform(0, 3, K[0])
+    end = g.uniform(0, 3, K[-1])
+    edges = [g.uniform(0, 3, (a, b)) for a, b in zip(K[:-1], K[1:])]
+    path, total = shortest_path(start, edges, end)
+    best = min(start[c[0]] + sum(E[c[i], c[i + 1]] for i, E in enumerate(edges)) + end[c[-1]]
+               for c in itertools.product(*[range(k) for k in K]))
+    assert total == pytest.approx(best, rel=1e-12)
+    assert start[path[0]] + sum(E[path[i], path[i + 1]] for i, E in enumerate(edges)) + end[path[-1]] == \
+        pytest.approx(total, rel=1e-12)
+
+
+def test_tsp_equals_brute_force():
+    g = np.random.default_rng(7)
+    P = g.uniform(0, 1, (8, 2))                              # home + 7 holes
+    C = np.linalg.norm(P[:, None] - P[None], axis=-1)
+    length = lambda o: C[0, o[0]] + sum(C[a, b] for a, b in zip(o[:-1], o[1:])) + C[o[-1], 0]
+    best = min(length(o) for o in itertools.permutations(range(1, 8)))
+    assert length(tsp_order(C)) == pytest.approx(best, rel=1e-6)
+
+
+def _ruckig_times(lim, A, B):
+    """Move times computed here with ruckig directly (independent of stiffpose.job.timing)."""
+    from ruckig import InputParameter, Ruckig, Trajectory
+    inp = InputParameter(6)
+    inp.max_velocity, inp.max_acceleration, inp.max_jerk = list(lim.velocity), list(lim.acceleration), list(lim.jerk)
+    otg, tr = Ruckig(6), Trajectory(6)
+    out = np.empty((len(A), len(B)))
+    for i, a in enumerate(A):
+        for j, b in enumerate(B):
+            inp.current_position, inp.target_position = list(a), list(b)
+            otg.calculate(inp, tr)
+            out[i, j] = tr.duration
+    return out
+
+
+def test_order_and_choice_equal_brute_force_on_five_holes():
+    prob = sp.load_problem(ROOT / "problems/drill_posture.toml")
+    scene = prob.scenario
+    holes = [prob.holes[i] for i in (0, 2, 4, 6, 8)]
+    lim = limits_of(scene.robot)
+    cands = []
+    for h in holes:
+        opt = sp.plan_posture(scene, h, baselines=False)
+        c = hole_candidates(scene, h, opt, gamma_step_deg=120.0)
+        cands.append(c)
+        # every candidate within the tolerance (0 %) of the hole's optimum, and verified clear
+        assert np.all(c.objective <= opt.objective * (1 + 1e-9))
+        assert all(scene.collision().report(q).ok for q in c.q)
+    home = np.zeros(6)
+    seq = sequence(cands, home, lim)
+    Q = [c.q for c in cands]
+    H0 = [_ruckig_times(lim, home[None], q)[0] for q in Q]
+    H1 = [_ruckig_times(lim, q, home[None])[:, 0] for q in Q]
+    P = {(a, b): _ruckig_times(lim, Q[a], Q[b]) for a in range(5) for b in range(5) if a != b}
+    best = np.inf
+    for order in itertools.permutations(range(5)):
+        grids = np.ix_(*[np.arange(len(Q[h])) for h in order])
+        total = H0[order[0]][grids[0]] + H1[order[-1]][grids[4]]
+        for i in range(4):
+            total = total + P[(order[i], order[i + 1])][grids[i], grids[i + 1]]
+        best = min(best, float(total.min()))
+    assert seq.cycle_time == pytest.approx(best, rel=1e-6)
