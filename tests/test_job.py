@@ -134,3 +134,53 @@ def test_order_and_choice_equal_brute_force_on_five_holes():
             total = total + P[(order[i], order[i + 1])][grids[i], grids[i + 1]]
         best = min(best, float(total.min()))
     assert seq.cycle_time == pytest.approx(best, rel=1e-6)
+
+
+CELL = ROOT / "scenarios/cells/m10ia_drilling_cell.toml"
+
+
+def test_sweep_bound_holds_for_every_mesh_vertex():
+    """Σ|Δq_j| ρ_j bounds the travel of every vertex of every link mesh (URDF oracle FK, trimesh vertices)
+    and of the tool boxes' corners, along densely subdivided random joint segments."""
+    import trimesh
+    from stiffpose.scenario import load_scenario
+    scene = load_scenario(CELL)
+    rho = scene.collision().sweep_radii()
+    _, meshes = oracle.urdf_model()
+    verts = {ln: np.asarray(trimesh.load(str(p)).vertices) for ln, p in meshes.items() if ln != "base_link"}
+    tool, _ = oracle.read_cell(CELL)
+    corners = np.array(list(itertools.product([-0.5, 0.5], repeat=3)))
+    g = np.random.default_rng(11)
+    r = scene.robot
+    for _ in range(4):
+        q0, q1 = g.uniform(r.lower, r.upper) * 0.5, g.uniform(r.lower, r.upper) * 0.5
+        s = np.linspace(0, 1, 200)
+
+        def points(q):
+            P = oracle.link_poses(q)
+            pts = [(P[ln][:3, :3] @ v.T).T + P[ln][:3, 3] for ln, v in verts.items()]
+            for _, size, T in tool:
+                c = (T[:3, :3] @ (corners * size).T).T + T[:3, 3]
+                pts.append((P["tool0"][:3, :3] @ c.T).T + P["tool0"][:3, 3])
+            return np.vstack(pts)
+        X = np.stack([points(q0 + t * (q1 - q0)) for t in s])
+        path = np.linalg.norm(np.diff(X, axis=0), axis=-1).sum(axis=0)        # each vertex's path length
+        assert path.max() <= np.abs(q1 - q0) @ rho
+
+
+def test_joint_moves_are_checked_along_the_path():
+    from stiffpose.job.motion import check_joint_move
+    from stiffpose.scenario import load_scenario
+    scene = load_scenario(CELL)
+    prob = sp.load_problem(ROOT / "problems/drill_posture.toml")
+    a = sp.plan_posture(scene, prob.holes[0], baselines=False)
+    f = sp.plan_posture(scene, prob.holes[9], baselines=False)
+    blocked = check_joint_move(scene, a.q, f.q)               # plate hole to fixture face, straight in q
+    assert not blocked.ok and blocked.pair == ("chuck and drill", "worktable")
+    d = oracle.body_obstacle_distances(blocked.blocked, CELL)
+    assert min(d.values()) < scene.clearance                 # the oracle agrees the sample collides
+    free = check_joint_move(scene, np.zeros(6), a.q)          # home to the first hole
+    assert free.ok and free.max_step <= scene.clearance / 2
+    for t in np.linspace(0, 1, 25):                           # independent spot checks along the path
+        d = oracle.body_obstacle_distances(t * a.q, CELL)
+        assert min(d.values()) >= scene.clearance / 2

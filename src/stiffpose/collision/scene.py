@@ -92,6 +92,27 @@ class CollisionScene:
         F = self.robot.body_frames(q)                                      # (..., n + 1, 4, 4)
         return F[..., self._frame_of, :, :] @ self._place
 
+    def sweep_radii(self) -> np.ndarray:
+        """``ρ (n,)`` [m]: no point of any moving body is farther than ρ_j from joint j's axis, in any
+        posture.  So a joint-space segment of Δq moves no point more than ``Σ_j |Δq_j| ρ_j``.
+
+        Bound: a body moved by joint b has its frame origin on axis b, within Σ_{i=j}^{b−1} ‖t(F_i)‖ of
+        axis j's origin (the chain's rigid offsets), and its covering spheres within r_b of that origin.
+        """
+        F = self.robot.chain.F
+        step = np.linalg.norm(F[:, :3, 3], axis=1)                       # (n,) offset after each joint
+        n = self.robot.n
+        rad = np.zeros(n + 1)                                             # per body frame: reach of its geometry
+        for b, body in enumerate(self.bodies):
+            f = int(self._frame_of[b])
+            c = self._place[b][:3, :3] @ body.centres.T + self._place[b][:3, 3:4]
+            rad[f] = max(rad[f], float((np.linalg.norm(c, axis=0) + body.radii).max()))
+        rho = np.zeros(n)
+        for j in range(1, n + 1):                                         # joint j moves frames j … n
+            for f in range(j, n + 1):
+                rho[j - 1] = max(rho[j - 1], step[j - 1:f - 1].sum() + rad[f]) if rad[f] > 0 else rho[j - 1]
+        return rho
+
     # ------------------------------------------------------------------ broad phase
     def _prepare_bounds(self):
         """Stacked sphere data for the vectorised bounds (built once, in the constructor)."""
