@@ -184,3 +184,28 @@ def test_joint_moves_are_checked_along_the_path():
     for t in np.linspace(0, 1, 25):                           # independent spot checks along the path
         d = oracle.body_obstacle_distances(t * a.q, CELL)
         assert min(d.values()) >= scene.clearance / 2
+
+
+def test_a_job_on_plate_holes_is_verified_move_by_move():
+    from stiffpose.job.plan import Process, plan_job
+    from stiffpose.scenario import load_scenario
+    scene = load_scenario(CELL)
+    prob = sp.load_problem(ROOT / "problems/drill_posture.toml")
+    holes = [prob.holes[i] for i in (0, 4, 8)]
+    lim = limits_of(scene.robot)
+    jp = plan_job(scene, holes, np.zeros(6), lim, Process(gamma_step_deg=60.0))
+    assert sorted(h.hole.name for h in jp.holes) == sorted(h.name for h in holes)
+    assert jp.cycle_time <= jp.baseline["cycle_time_s"] * (1 + 1e-9) and jp.flips == 0
+    for h in jp.holes:
+        assert h.deflection <= h.optimum * (1 + 1e-9)                  # tolerance 0: each hole at its optimum
+        assert h.compensated and h.error_after < 1e-6 < h.error_before
+        np.testing.assert_allclose(oracle.tcp_pose(h.q, tcp_xyz=(0, 0, 0.22))[:3, 3], h.hole.point, atol=1e-9)
+    kinds = [m[0] for m in jp.moves]
+    assert kinds.count("feed") == 3 and kinds.count("approach") == 3 and kinds[0] == "joint" and kinds[-1] == "joint"
+    for kind, _, path, _ in jp.moves:                                  # independent spot checks of every motion
+        for q in path[:: max(1, len(path) // 6)]:
+            d = oracle.body_obstacle_distances(q, CELL)
+            assert min(d.values()) > (0.0 if kind in ("feed", "retract") else scene.clearance / 2)
+        assert np.all(scene.robot.within_limits(path))
+    total = sum(m[3] for m in jp.moves)
+    assert jp.cycle_time == pytest.approx(total)
