@@ -86,6 +86,7 @@ FILES = {
     "identification": ROOT / "problems/identification_thesis.toml",
     "zone": ROOT / "problems/zone_thesis_points.toml",
     "workspace": ROOT / "problems/workspace.toml",
+    "job": ROOT / "problems/drill_job.toml",
     "cell": ROOT / "scenarios/cells/m10ia_drilling_cell.toml",
     "robot": ROOT / "scenarios/robots/fanuc_m10ia/robot.toml",
 }

@@ -66,3 +66,25 @@ def test_worktable_placement_problem_states_its_outcome():
     assert r.status == "optimal" and len(r.holes) == 10
     assert all(h.status == "optimal" and h.clearance >= 0.01 for h in r.holes)
     assert r.objective <= r.naive["objective_m"] * (1 + 1e-12)
+
+
+def test_drill_job_problem_states_its_outcome(tmp_path):
+    import json
+    from typer.testing import CliRunner
+    from stiffpose.cli import app
+    from stiffpose.output.exports import read_fanuc_ls_joints
+    res = CliRunner().invoke(app, ["solve", "drill_job", "--out", str(tmp_path), "--json"])
+    assert res.exit_code == 0, res.stderr
+    d = json.loads(res.stdout)
+    assert d["status"] == "optimal" and len(d["holes"]) == 9 and d["flips"] == 0
+    assert d["cycle_time_s"] < d["baseline"]["cycle_time_s"]
+    for h in d["holes"]:
+        assert h["deflection_m"] <= h["optimum_m"] * (1 + 1e-9)
+        assert h["compensated"] and h["error_compensated_m"] < 1e-6 < h["error_uncompensated_m"]
+    for f in ("job.csv", "job_trajectory.json", "job.ls", "result.json"):
+        assert (tmp_path / f).is_file()
+    q_ls = read_fanuc_ls_joints((tmp_path / "job.ls").read_text())
+    first = np.array(d["holes"][0]["q_command"])
+    assert np.abs(q_ls - first).max(axis=1).min() < np.deg2rad(1e-3)        # the compensated posture is programmed
+    traj = json.loads((tmp_path / "job_trajectory.json").read_text())
+    assert traj["points"][-1]["time_from_start"]["sec"] == int(d["cycle_time_s"])

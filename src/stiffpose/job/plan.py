@@ -90,7 +90,8 @@ class Process:
 class HolePlan:
     """One hole of the job: the chosen surface posture ``q`` and its ``standoff`` and ``bottom`` postures,
     ``branch``, ``deflection`` [m] (the objective), ``optimum`` [m] (its own best), compensation
-    (``q_command``, ``error_before``, ``error_after`` [m], ``compensated``), ``clearance`` [m] and ``pair``."""
+    (``q_command`` at the surface and ``bottom_command`` at the feed's end, ``error_before``, ``error_after`` [m]
+    at the surface, ``compensated``), ``clearance`` [m] and ``pair``."""
 
     hole: object
     q: np.ndarray
@@ -100,6 +101,7 @@ class HolePlan:
     deflection: float
     optimum: float
     q_command: np.ndarray
+    bottom_command: np.ndarray
     error_before: float
     error_after: float
     compensated: bool
@@ -197,10 +199,12 @@ def plan_job(scene, holes, home, limits: MotionLimits, process: Process = Proces
                     raise InfeasibleError(f"{name}: the {kind} collides: {chk.pair[0]} ↔ {chk.pair[1]}")
             moves.append((kind, f"{name} {kind}", path.q, L / speed))
         comp = compensate(r, q_h, hole.wrench(d))
+        comp_b = compensate(r, q_b, hole.wrench(d))
         rep = scene.collision().report(q_h)
         plans.append(HolePlan(hole, q_h, q_s, q_b, int(stand[h_idx].branch[k]), float(stand[h_idx].objective[k]),
-                              float(optima[h_idx].objective), comp.q_command, float(comp.error_before),
-                              float(comp.error_after), bool(comp.converged), float(rep.clearance),
+                              float(optima[h_idx].objective), comp.q_command, comp_b.q_command,
+                              float(comp.error_before),
+                              float(comp.error_after), bool(comp.converged and comp_b.converged), float(rep.clearance),
                               tuple(rep.closest)))
         prev, prev_name = q_s, name
     total = float(sum(m[3] for m in moves))

@@ -31,6 +31,7 @@ KINDS = MappingProxyType({
     "identification": "stiffpose.problems.identification",
     "zone": "stiffpose.problems.zone",
     "workspace": "stiffpose.problems.workspace",
+    "job": "stiffpose.problems.job",
 })
 
 

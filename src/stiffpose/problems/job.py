@@ -1,0 +1,202 @@
+"""``kind = "job"``: a hole pattern (in a part frame placed in the cell) drilled as one program — order,
+postures, collision-checked motions, compensation, cycle time, and programs for the controller
+(docs/job.md; in progress: transitions the retract-height strategy cannot free make the job infeasible).
+
+Keys: ``scenario``, ``objective``, ``home`` (+ ``angle_unit``), ``[part]`` (xyz, rpy: the pattern's
+frame in the cell), ``[process]`` (thrust, torque, standoff, depth, approach_speed, feed_speed,
+retract_speed, tolerance, gamma_step_deg), ``[motion]`` (speed, ramp_s, jerk_s), ``[output]``
+(formats, j23_factor, uframe, utool), ``[[holes]]`` (point, axis in the part frame; name, thrust,
+torque) and/or ``holes_csv``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from rich.table import Table
+
+from stiffpose.errors import InputError
+from stiffpose.frames import xyz_rpy_to_transform
+from stiffpose.io import schema
+from stiffpose.io.files import write_atomic
+from stiffpose.io.tomlfile import resolve
+from stiffpose.job.plan import JobPlan, Process, plan_job
+from stiffpose.job.timing import limits_of
+from stiffpose.planning.hole import Hole
+from stiffpose.planning.holes import hole_from_table, read_holes
+from stiffpose.problems.base import Problem, Result
+from stiffpose.problems.common import kv_table, scenario_of
+from stiffpose.problems.posture import OBJECTIVES
+from stiffpose.status import Status
+
+KIND = "job"
+KEYS = ("scenario", "objective", "home", "angle_unit", "part", "process", "motion", "output", "holes", "holes_csv")
+PROCESS_KEYS = ("thrust", "torque", "standoff", "depth", "approach_speed", "feed_speed", "retract_speed",
+                "tolerance", "gamma_step_deg")
+FORMATS = ("csv", "trajectory", "fanuc")
+
+
+def _program(jp: JobPlan, robot):
+    """Program points ``q (m, n)`` [rad], motions (type, speed, termination) and times [s] from the start.
+
+    Joint moves at 100 % (their time is ruckig's at the stated limits), linear moves at their process
+    speed [mm/s]; the approach ends at the compensated surface posture, the feed at the compensated
+    bottom (the loaded TCP lands on the hole), the retract at the unloaded postures."""
+    qs, mots, times, t, hole = [], [], [], 0.0, -1
+    for kind, _, path, dur in jp.moves:
+        t += dur
+        end = path[-1]
+        if kind == "approach":
+            hole += 1
+            end = jp.holes[hole].q_command
+        elif kind == "feed":
+            end = jp.holes[hole].bottom_command
+        if kind == "joint":
+            mots.append(("J", 100, "FINE"))
+        else:
+            L = float(np.linalg.norm(robot.fk(path[-1])[:3, 3] - robot.fk(path[0])[:3, 3]))
+            mots.append(("L", max(1.0, round(1e3 * L / dur)), "FINE"))
+        qs.append(end)
+        times.append(t)
+    return np.array(qs), mots, np.array(times)
+
+
+@dataclass(frozen=True, eq=False)
+class JobResult(Result):
+    plan: JobPlan = None
+    problem: object = None
+
+    def to_dict(self) -> dict:
+        jp = self.plan
+        if jp is None:
+            return {"kind": KIND, **super().to_dict()}
+        return {"kind": KIND, **super().to_dict(), "cycle_time_s": jp.cycle_time, "flips": jp.flips,
+                "baseline": jp.baseline, "via": [list(v) for v in jp.via_home],
+                "holes": [{"name": h.hole.name, "q": h.q, "q_command": h.q_command, "standoff_q": h.standoff,
+                           "bottom_q": h.bottom, "bottom_command": h.bottom_command, "branch": h.branch,
+                           "deflection_m": h.deflection, "optimum_m": h.optimum,
+                           "error_uncompensated_m": h.error_before, "error_compensated_m": h.error_after,
+                           "compensated": h.compensated, "clearance_m": h.clearance, "closest_pair": list(h.pair)}
+                          for h in jp.holes],
+                "moves": [{"kind": k, "label": lab, "duration_s": d, "points": len(p)} for k, lab, p, d in jp.moves],
+                "units": {"q": "rad", "deflection_m": "m"}}
+
+    def tables(self) -> list:
+        jp = self.plan
+        if jp is None:
+            return []
+        t = Table(title=f"{self.problem.name}: drilling job, {len(jp.holes)} holes in visiting order")
+        for c in ("#", "hole", "branch", "δ [µm]", "error w/o comp. [µm]", "with [µm]", "clear. [mm]", "closest pair"):
+            t.add_column(c, justify="left" if c in ("hole", "closest pair", "branch") else "right")
+        from stiffpose.kinematics import BRANCH_NAMES
+        for i, h in enumerate(jp.holes, 1):
+            t.add_row(str(i), h.hole.name, BRANCH_NAMES[h.branch] if h.branch >= 0 else "numeric",
+                      f"{h.deflection * 1e6:.2f}", f"{h.error_before * 1e6:.2f}", f"{h.error_after * 1e6:.3f}",
+                      f"{h.clearance * 1e3:.1f}", " ↔ ".join(h.pair))
+        b = jp.baseline
+        rows = [("cycle time [s]", f"{jp.cycle_time:.2f}"),
+                ("each hole's optimum in pattern order [s]", f"{b['cycle_time_s']:.2f}"),
+                ("saved", f"{100 * (1 - jp.cycle_time / b['cycle_time_s']):.1f} %"),
+                ("configuration changes (job / pattern order)", f"{jp.flips} / {b['flips']}"),
+                ("moves needing via-points", str(len(jp.via_home)))]
+        return [t, kv_table("totals", rows)]
+
+    def figures(self, out_dir: Path) -> list[Path]:
+        from stiffpose.output.exports import joint_csv, joint_trajectory, fanuc_ls
+        import json
+        jp, pr = self.plan, self.problem
+        if jp is None:
+            return []
+        q, mots, times = _program(jp, pr.scenario.robot)
+        names = pr.scenario.robot.joint_names
+        out = []
+        if "csv" in pr.formats:
+            out.append(write_atomic(Path(out_dir) / "job.csv", joint_csv(names, q, mots)))
+        if "trajectory" in pr.formats:
+            out.append(write_atomic(Path(out_dir) / "job_trajectory.json",
+                                    json.dumps(joint_trajectory(names, q, times), indent=1) + "\n"))
+        if "fanuc" in pr.formats:
+            out.append(write_atomic(Path(out_dir) / "job.ls", fanuc_ls(pr.name, q, mots, pr.j23_factor, pr.uframe,
+                                                                        pr.utool, comment="stiffpose job")))
+        return out
+
+
+@dataclass(frozen=True, eq=False)
+class JobProblem(Problem):
+    scenario: object = None
+    holes: tuple = ()
+    home: np.ndarray = None
+    process: Process = None
+    objective: str = "norm"
+    speed: float = 1.0
+    ramp_s: float = 0.25
+    jerk_s: float = 0.05
+    formats: tuple = FORMATS
+    j23_factor: int = 1
+    uframe: int = 0
+    utool: int = 1
+    KIND = KIND
+
+    def solve(self, progress: bool = False, **options) -> JobResult:
+        from stiffpose.errors import InfeasibleError
+        lim = limits_of(self.scenario.robot, self.ramp_s, self.jerk_s, self.speed)
+        say = None
+        if progress:
+            from rich.console import Console
+            con = Console(stderr=True)
+            say = lambda msg: con.print(f"job: {msg}…", highlight=False)     # noqa: E731
+        try:
+            jp = plan_job(self.scenario, self.holes, self.home, lim, self.process, self.objective, progress=say)
+        except InfeasibleError as exc:
+            return JobResult(Status.INFEASIBLE, str(exc), plan=None, problem=self)
+        return JobResult(Status.OPTIMAL if self.scenario.robot.collision_checked else Status.FEASIBLE,
+                         plan=jp, problem=self)
+
+
+def load(doc: dict, path) -> JobProblem:
+    where = str(path)
+    schema.fields(doc, where, ("scenario", "home"), Problem.COMMON_KEYS + KEYS)
+    scene = scenario_of(doc, path)
+    r = scene.robot
+    au = schema.unit(doc, "angle_unit", where, "angle", "rad")
+    home = schema.numbers(doc, "home", where, r.n) * au
+    if not r.within_limits(home):
+        raise InputError(f"{where}: home: outside the joint limits (angle_unit = {doc.get('angle_unit', 'rad')!r})")
+    pw = f"{where}: part"
+    part = schema.fields(schema.table(doc, "part", where), pw, (), ("xyz", "rpy"))
+    T_part = xyz_rpy_to_transform(schema.numbers(part, "xyz", pw, 3, [0, 0, 0]),
+                                  schema.numbers(part, "rpy", pw, 3, [0, 0, 0]) * au)
+    prw = f"{where}: process"
+    pr = schema.fields(schema.table(doc, "process", where, required=True), prw, ("thrust",), PROCESS_KEYS[1:])
+    defaults = {"thrust": schema.number(pr, "thrust", prw, nonneg=True),
+                "torque": schema.number(pr, "torque", prw, 0.0)}
+    proc = Process(**{k: schema.number(pr, k, prw, getattr(Process, k)) for k in PROCESS_KEYS[2:]})
+    local = [hole_from_table(t, f"{where}: holes[{i}]", defaults, name=f"hole {i + 1}")
+             for i, t in enumerate(schema.tables(doc, "holes", where))]
+    if "holes_csv" in doc:
+        local += read_holes(resolve(path, schema.string(doc, "holes_csv", where), f"{where}: holes_csv"), defaults)
+    if not local:
+        raise InputError(f"{where}: no holes: give [[holes]] tables or holes_csv = \"file.csv\"")
+    holes = []
+    for h in local:
+        if h.axis is None:
+            raise InputError(f"{where}: hole {h.name!r}: a job's holes need an axis (in the part frame)")
+        holes.append(Hole(T_part[:3, :3] @ h.point + T_part[:3, 3], T_part[:3, :3] @ h.axis, thrust=h.thrust,
+                          torque=h.torque, name=h.name))
+    mw = f"{where}: motion"
+    mo = schema.fields(schema.table(doc, "motion", where), mw, (), ("speed", "ramp_s", "jerk_s"))
+    ow = f"{where}: output"
+    ou = schema.fields(schema.table(doc, "output", where), ow, (), ("formats", "j23_factor", "uframe", "utool"))
+    formats = ou.get("formats", list(FORMATS))
+    if not isinstance(formats, list) or not all(isinstance(f, str) and f in FORMATS for f in formats):
+        raise InputError(f"{ow}.formats: expected a list of {', '.join(FORMATS)}, got {formats!r}")
+    j23 = schema.integer(ou, "j23_factor", ow, 1, lo=-1, hi=1)
+    return JobProblem(path, path.stem, scenario=scene, holes=tuple(holes), home=home, process=proc,
+                      objective=schema.string(doc, "objective", where, "norm", OBJECTIVES),
+                      speed=schema.number(mo, "speed", mw, 1.0, positive=True, hi=1.0),
+                      ramp_s=schema.number(mo, "ramp_s", mw, 0.25, positive=True),
+                      jerk_s=schema.number(mo, "jerk_s", mw, 0.05, positive=True), formats=tuple(formats),
+                      j23_factor=j23, uframe=schema.integer(ou, "uframe", ow, 0, lo=0, hi=9),
+                      utool=schema.integer(ou, "utool", ow, 1, lo=1, hi=10))
