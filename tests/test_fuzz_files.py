@@ -11,7 +11,7 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 import stiffpose as sp
 from conftest import ROOT
 
-SETTINGS = settings(max_examples=40, deadline=None, derandomize=True,
+SETTINGS = settings(max_examples=40, deadline=None, derandomize=True, database=None,
                     suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 
 VALUES = st.one_of(

@@ -161,3 +161,9 @@ def test_the_limits_docs_state_are_the_code_s():
     assert f"at most {MAX_TEXT_BYTES // 2 ** 20} MiB of UTF-8" in text and f"{MAX_MESH_BYTES // 2 ** 20} MiB (no" in text
     assert MAX_MAGNITUDE == 1e12 and "10¹² in magnitude" in text
     assert MAX_EXTENT == 1e3 and "1 km" in text and MAX_LOAD == 1e7 and "10⁷ N" in text
+
+
+def test_a_job_part_frame_far_away_names_the_file(tmp_path):
+    p = _copy(tmp_path, ROOT / "problems/drill_job.toml", lambda s: s.replace("xyz = [0.95, -0.15, 0.55]", "xyz = [1e12, -0.15, 0.55]"))
+    msg = _error(p)
+    assert str(p) in msg and "[part] places hole 'A1'" in msg

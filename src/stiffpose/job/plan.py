@@ -21,11 +21,13 @@ from stiffpose.errors import InfeasibleError, InputError
 from stiffpose.job.compensate import compensate
 from stiffpose.job.linear import linear_path
 from stiffpose.job.motion import check_joint_move
-from stiffpose.job.sequence import Candidates, hole_candidates, sequence
+from stiffpose.job.sequence import Candidates, hole_candidates, move_tables, sequence
 from stiffpose.job.timing import MotionLimits, move_times
 from stiffpose.planning.posture import plan_posture
 
 
+#: how many unreachable candidate postures the planner drops and re-sequences around before it gives up
+MAX_REPAIRS = 200
 #: heights [m] the retract-height strategy lifts a standoff posture by, lowest first
 LIFTS = (0.1, 0.2, 0.35, 0.5)
 
@@ -163,19 +165,53 @@ def plan_job(scene, holes, home, limits: MotionLimits, process: Process = Proces
         stand.append(c)
         surf.append(s_)
         bott.append(b_)
-    say("order and choice")
-    seq = sequence(stand, home, limits)
+    say("order and choice, transitions checked along their paths")
+    tables = move_tables(stand, home, limits)
+    dead, vias_of, reach = set(), {}, {}
+
+    def reachable(h, k):
+        """Candidate k of hole h can be reached from home (directly or by the strategy): then any two such
+        candidates are connected at least through home."""
+        if (h, k) not in reach:
+            reach[(h, k)] = _via_points(scene, home, stand[h].q[k], home)[0] is not None
+        return reach[(h, k)]
+
+    for _ in range(MAX_REPAIRS):
+        seq = sequence(stand, home, limits, blocked=dead, tables=tables)
+        steps = [(-1, 0)] + [(h, seq.choice[h]) for h in seq.order] + [(-1, 0)]
+        bad = None
+        for (a, i), (b, j) in zip(steps[:-1], steps[1:]):
+            if (a, i, b, j) in vias_of:
+                continue
+            x = home if a < 0 else stand[a].q[i]
+            y = home if b < 0 else stand[b].q[j]
+            vias, pair = _via_points(scene, x, y, home)
+            if vias is None:
+                bad = [(h, k) for h, k in ((a, i), (b, j)) if h >= 0 and not reachable(h, k)]
+                if not bad:                     # both reach home, so home connects them (checked by legs)
+                    raise InfeasibleError(f"inconsistent move checks between {a} and {b}")  # pragma: no cover
+                last = (a, b, pair)
+                break
+            vias_of[(a, i, b, j)] = vias
+        if bad is None:
+            break
+        dead.update(bad)                        # lazy collision checking: drop those candidates, sequence again
+    else:
+        a, b, pair = last
+        names = ["home" if k < 0 else (holes[k].name or f"hole {k + 1}") for k in (a, b)]
+        raise InfeasibleError(f"no collision-free move from {names[0]} to {names[1]}: {pair[0]} ↔ {pair[1]} "
+                              f"(direct, lifted by up to {LIFTS[-1]} m, through home, or swung at the home shape; "
+                              f"{len(dead)} candidate postures dropped)")
     feed_scene = replace(scene, clearance=0.0)
     say("every motion along its path")
-    moves, via, prev, prev_name = [], [], home, "home"
+    moves, via, prev, prev_name, prev_idx = [], [], home, "home", None
     plans = []
     for h_idx in seq.order + [None]:
         target = home if h_idx is None else stand[h_idx].q[seq.choice[h_idx]]
         name = "home" if h_idx is None else (holes[h_idx].name or f"hole {h_idx + 1}")
-        vias, pair = _via_points(scene, prev, target, home)
-        if vias is None:
-            raise InfeasibleError(f"no collision-free move from {prev_name} to {name}: {pair[0]} ↔ {pair[1]} "
-                                  f"(direct, lifted by up to {LIFTS[-1]} m, through home, or swung at the home shape)")
+        key = (-1 if prev_idx is None else prev_idx, 0 if prev_idx is None else seq.choice[prev_idx],
+               -1 if h_idx is None else h_idx, 0 if h_idx is None else seq.choice[h_idx])
+        vias = vias_of[key]
         if vias:
             via.append((prev_name, name, len(vias)))
         pts = [prev] + vias + [target]
@@ -206,7 +242,7 @@ def plan_job(scene, holes, home, limits: MotionLimits, process: Process = Proces
                               float(comp.error_before),
                               float(comp.error_after), bool(comp.converged and comp_b.converged), float(rep.clearance),
                               tuple(rep.closest)))
-        prev, prev_name = q_s, name
+        prev, prev_name, prev_idx = q_s, name, h_idx
     total = float(sum(m[3] for m in moves))
     # baseline: each hole's own optimum, in pattern order, the same process moves
     base_q = [home] + [c.q[0] for c in stand] + [home]

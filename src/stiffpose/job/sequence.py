@@ -88,16 +88,36 @@ def _ladder(order, cands, home, pair_times, home_times):
     return path, total
 
 
-def sequence(cands: list[Candidates], home, limits: MotionLimits, max_rounds: int = 8) -> Sequence:
-    """The order and the choice: TSP on the best pairwise move times, the ladder on that order, then the
-    TSP on the chosen postures' move times, … until the order repeats (the best cycle found is kept)."""
+def move_tables(cands: list[Candidates], home, limits: MotionLimits):
+    """Move times between every pair of candidates of every two holes, and from / to home."""
     N = len(cands)
-    if N == 0:
-        raise InfeasibleError("no holes to sequence")
     home = np.asarray(home, float)
     pair = {(a, b): move_times(limits, cands[a].q, cands[b].q) for a in range(N) for b in range(N) if a != b}
     home_t = {a: (move_times(limits, home[None], cands[a].q)[0], move_times(limits, cands[a].q, home[None])[:, 0])
               for a in range(N)}
+    return pair, home_t
+
+
+def sequence(cands: list[Candidates], home, limits: MotionLimits, max_rounds: int = 8, blocked=(),
+             tables=None) -> Sequence:
+    """The order and the choice: TSP on the best pairwise move times, the ladder on that order, then the
+    TSP on the chosen postures' move times, … until the order repeats (the best cycle found is kept).
+
+    ``blocked``: candidates known to be unusable, ``(a, i)`` candidate i of hole a (no transition may
+    enter or leave it); ``tables``: precomputed :func:`move_tables`."""
+    N = len(cands)
+    if N == 0:
+        raise InfeasibleError("no holes to sequence")
+    home = np.asarray(home, float)
+    pair, home_t = tables if tables is not None else move_tables(cands, home, limits)
+    pair = {k: v.copy() for k, v in pair.items()}
+    home_t = {k: (v[0].copy(), v[1].copy()) for k, v in home_t.items()}
+    for a, i in blocked:
+        home_t[a][0][i] = home_t[a][1][i] = np.inf
+        for b in range(N):
+            if b != a:
+                pair[(a, b)][i, :] = np.inf
+                pair[(b, a)][:, i] = np.inf
     C = np.zeros((N + 1, N + 1))
     for a in range(N):
         C[0, a + 1], C[a + 1, 0] = home_t[a][0].min(), home_t[a][1].min()
@@ -120,6 +140,8 @@ def sequence(cands: list[Candidates], home, limits: MotionLimits, max_rounds: in
                 if a != b:
                     C[a + 1, b + 1] = pair[(a, b)][pick[a], pick[b]]
     order, path, total = best
+    if not np.isfinite(total):
+        raise InfeasibleError("every order and choice of postures needs a blocked transition")
     choice = [0] * N
     for h, k in zip(order, path):
         choice[h] = int(k)

@@ -183,8 +183,11 @@ def load(doc: dict, path) -> JobProblem:
     for h in local:
         if h.axis is None:
             raise InputError(f"{where}: hole {h.name!r}: a job's holes need an axis (in the part frame)")
-        holes.append(Hole(T_part[:3, :3] @ h.point + T_part[:3, 3], T_part[:3, :3] @ h.axis, thrust=h.thrust,
-                          torque=h.torque, name=h.name))
+        try:
+            holes.append(Hole(T_part[:3, :3] @ h.point + T_part[:3, 3], T_part[:3, :3] @ h.axis, thrust=h.thrust,
+                              torque=h.torque, name=h.name))
+        except InputError as exc:
+            raise InputError(f"{where}: [part] places {exc}") from None
     mw = f"{where}: motion"
     mo = schema.fields(schema.table(doc, "motion", where), mw, (), ("speed", "ramp_s", "jerk_s"))
     ow = f"{where}: output"
