@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 from typing import Optional
 
@@ -61,7 +62,7 @@ def posture(hole: Optional[str] = typer.Option(None, help="Hole point x,y,z in w
     prob = PostureProblem(Path(holes or "posture"), name, scenario=sc, holes=tuple(hl), objective=objective,
                           tilt_deg=tilt)
     res = prob.solve(progress=not json and len(hl) > 1)
-    finish(type(res)(res.status, res.reason, res.notes, results=res.results, title=name), json, folder,
+    finish(replace(res, title=name), json, folder,
            figures=holes is not None)
 
 

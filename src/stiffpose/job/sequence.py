@@ -81,7 +81,7 @@ class Sequence:
     rounds: int
 
 
-def _ladder(order, cands, home, pair_times, home_times):
+def _ladder(order, pair_times, home_times):
     start = home_times[order[0]][0]
     edges = [pair_times[(a, b)] for a, b in zip(order[:-1], order[1:])]
     path, total = shortest_path(start, edges, end=home_times[order[-1]][1])
@@ -130,7 +130,7 @@ def sequence(cands: list[Candidates], home, limits: MotionLimits, max_rounds: in
         if tuple(order) in seen:
             break
         seen.add(tuple(order))
-        path, total = _ladder(order, cands, home, pair, home_t)
+        path, total = _ladder(order, pair, home_t)
         if best is None or total < best[2] - 1e-12:
             best = (order, path, total)
         pick = {h: k for h, k in zip(order, path)}
@@ -146,8 +146,10 @@ def sequence(cands: list[Candidates], home, limits: MotionLimits, max_rounds: in
     for h, k in zip(order, path):
         choice[h] = int(k)
     q = np.stack([cands[h].q[choice[h]] for h in range(N)])
-    seq_q = [home] + [q[h] for h in order] + [home]
-    mt = np.array([move_times(limits, seq_q[i][None], seq_q[i + 1][None])[0, 0] for i in range(N + 1)])
+    # the legs' times, read from the tables the ladder used (no second ruckig pass)
+    mt = np.array([home_t[order[0]][0][choice[order[0]]]]
+                  + [pair[(a, b)][choice[a], choice[b]] for a, b in zip(order[:-1], order[1:])]
+                  + [home_t[order[-1]][1][choice[order[-1]]]])
     br = [int(cands[h].branch[choice[h]]) for h in order]
     flips = int(sum(a != b for a, b in zip(br[:-1], br[1:])))
     return Sequence(order, choice, q, mt, float(mt.sum()), flips, rounds)
