@@ -1,6 +1,7 @@
 """Every bundled problem runs and gives its stated answer."""
 
 import numpy as np
+import pytest
 
 import stiffpose as sp
 from conftest import ROOT
@@ -76,8 +77,10 @@ def test_drill_job_problem_states_its_outcome(tmp_path):
     res = CliRunner().invoke(app, ["solve", "drill_job", "--out", str(tmp_path), "--json"])
     assert res.exit_code == 0, res.stderr
     d = json.loads(res.stdout)
-    assert d["status"] == "optimal" and len(d["holes"]) == 9 and d["flips"] == 0
-    assert d["cycle_time_s"] < d["baseline"]["cycle_time_s"]
+    assert d["status"] == "optimal" and len(d["holes"]) == 12
+    assert d["flips"] == 1 and d["baseline"]["flips"] == 2            # F1's optimum is on the back branch
+    assert d["cycle_time_s"] == pytest.approx(44.97, abs=0.01)         # docs/job.md, README
+    assert d["baseline"]["cycle_time_s"] == pytest.approx(46.24, abs=0.01)
     for h in d["holes"]:
         assert h["deflection_m"] <= h["optimum_m"] * (1 + 1e-9)
         assert h["compensated"] and h["error_compensated_m"] < 1e-6 < h["error_uncompensated_m"]

@@ -52,6 +52,19 @@ class ClearanceReport:
                 "self_distance_m": self.self_distance, "self_pair": list(self.self_pair), "ok": self.ok}
 
 
+class LazyObjects(dict):
+    """Body index → FCL object of that body's ``kind`` geometry ("hull" or "exact") at ``poses[i]``."""
+
+    def __init__(self, bodies, poses, kind):
+        super().__init__()
+        self.bodies, self.poses, self.kind = bodies, poses, kind
+
+    def __missing__(self, i):
+        import fcl
+        o = self[i] = fcl.CollisionObject(getattr(self.bodies[i], self.kind), fcl_transform(self.poses[i]))
+        return o
+
+
 class CollisionScene:
     """Robot + tool + obstacles, with batched conservative filtering and exact checks."""
 
@@ -198,8 +211,8 @@ class CollisionScene:
 
     # ------------------------------------------------------------------ narrow phase
     def _objects(self, poses, kind: str):
-        import fcl
-        return [fcl.CollisionObject(getattr(b, kind), fcl_transform(poses[i])) for i, b in enumerate(self.bodies)]
+        """FCL objects of the bodies at ``poses``, each built on first use (a check needs two or three)."""
+        return LazyObjects(self.bodies, poses, kind)
 
     @staticmethod
     def _dist(o1, o2) -> float:
@@ -214,19 +227,19 @@ class CollisionScene:
         touches = self.bodies[i].link == last or (not static and self.bodies[j].link == last)
         return touches if part == "wrist" else not touches
 
-    def feasible(self, q, lb=None, part: str = "all") -> bool:
+    def feasible(self, q, lb=None, part: str = "all", poses=None) -> bool:
         """Exact answer to "does posture ``q (6,)`` keep the clearance and not self-collide?".
 
         ``lb`` (its two rows of :meth:`lower_bounds`) skips pairs the spheres
         already clear; hull distances skip most of the rest.  ``part`` limits
         the check to the pairs without the last body group (``"arm"``: link_6
         and the tool do not take part) or with it (``"wrist"``) — turning J6
-        moves only the latter.
+        moves only the latter.  ``poses``: its :meth:`body_poses`, when known.
         """
         if lb is None:
             lo, ls = self.lower_bounds(np.asarray(q, float)[None])
             lb = (lo[0], ls[0])
-        poses = self.body_poses(q)
+        poses = self.body_poses(q) if poses is None else poses
         hull, exact = None, None
         for pairs, bounds, static in ((self.obstacle_pairs, lb[0], True), (self.self_pairs, lb[1], False)):
             # touching is a collision even with a zero clearance (FCL reports 0 for contact)
@@ -243,6 +256,41 @@ class CollisionScene:
                 if not passes(self._dist(exact[i], self._static_obj[j] if static else exact[j])):
                     return False
         return True
+
+    def pair_bound(self, poses, k: int, static: bool, threshold: float) -> float:
+        """A lower bound [m] on the distance of obstacle pair ``k`` (``static``) or self pair ``k`` with the
+        bodies at ``poses (B, 4, 4)``: the convex hulls' distance when it reaches ``threshold``, else the
+        exact meshes' distance (0 for contact)."""
+        import fcl
+        i, j = (self.obstacle_pairs if static else self.self_pairs)[k]
+        for kind in ("hull", "exact"):
+            a = fcl.CollisionObject(getattr(self.bodies[i], kind), fcl_transform(poses[i]))
+            b = ((self._static_hull if kind == "hull" else self._static_obj)[j] if static else
+                 fcl.CollisionObject(getattr(self.bodies[j], kind), fcl_transform(poses[j])))
+            d = self._dist(a, b)
+            if kind == "hull" and d >= threshold and d > 0:
+                return d
+        return d
+
+    def first_collision(self, Q) -> int:
+        """Index of the first posture of ``Q (m, n)`` that is not :meth:`feasible`, or −1: one batched FK and
+        sphere pass for all, the narrow phase only where a bound is below the threshold.
+
+        >>> import stiffpose as sp
+        >>> cell = sp.load_scenario(sp.robot.data_root() / "scenarios/cells/m10ia_drilling_cell.toml")
+        >>> cell.collision().first_collision(np.array([[0, 0, 0, 0, 0, 0], [0, 1.5, 0, 0, 0, 0.0]]))
+        1
+        """
+        Q = np.asarray(Q, float).reshape(-1, self.robot.n)
+        if not len(Q):
+            return -1
+        lo, ls = self.lower_bounds(Q)
+        P = self.body_poses(Q)
+        sure = (lo >= self.clearance).all(axis=1) & (lo > 0).all(axis=1) & (ls > 0).all(axis=1)
+        for i in np.flatnonzero(~sure):
+            if not self.feasible(Q[i], (lo[i], ls[i]), poses=P[i]):
+                return int(i)
+        return -1
 
     def report(self, q) -> ClearanceReport:
         """Exact clearance and self-distance of posture ``q (6,)``.

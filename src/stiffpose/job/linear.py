@@ -35,24 +35,36 @@ def linear_path(robot, q_start, T_end, step: float = STEP) -> LinearPath:
     >>> p.ok, len(p.q), bool(np.allclose(r.fk(p.q[-1]), T, atol=1e-9))
     (True, 26, True)
     """
-    q0 = np.asarray(q_start, float)
-    T0 = robot.fk(q0)
-    d = T_end[:3, 3] - T0[:3, 3]
-    L = float(np.linalg.norm(d))
-    m = max(2, int(np.ceil(L / step - 1e-9)) + 1)
+    return linear_paths(robot, np.asarray(q_start, float)[None], np.asarray(T_end, float)[None], step)[0]
+
+
+def linear_paths(robot, Q_start, T_end, step: float = STEP) -> list[LinearPath]:
+    """:func:`linear_path` for ``Q_start (K, n)`` [rad] and ``T_end (K, 4, 4)`` at once (one batched IK for
+    every step of every move; the moves share the number of steps of the longest)."""
+    Q0 = np.asarray(Q_start, float)
+    T0 = robot.fk(Q0)                                                  # (K, 4, 4)
+    d = T_end[:, :3, 3] - T0[:, :3, 3]
+    L = np.linalg.norm(d, axis=1)
+    m = max(2, int(np.ceil(L.max(initial=0.0) / step - 1e-9)) + 1)
     s = np.linspace(0.0, 1.0, m)
-    T = np.broadcast_to(T_end, (m, 4, 4)).copy()
-    T[:, :3, 3] = T0[:3, 3] + s[:, None] * d
-    sols = robot.ik(T)
-    path = [q0]
+    T = np.repeat(np.asarray(T_end, float)[:, None], m, axis=1)        # (K, m, 4, 4)
+    T[:, :, :3, 3] = T0[:, None, :3, 3] + s[None, :, None] * d[:, None]
+    sols = robot.ik(T)                                                 # q (K, m, S, n), valid (K, m, S)
+    K = len(Q0)
+    path = np.empty((K, m, Q0.shape[1]))
+    path[:, 0] = Q0
+    fail = np.full(K, -1)
+    why = [""] * K
     for i in range(1, m):
-        cand = sols.q[i][sols.valid[i]]
-        if not len(cand):
-            return LinearPath(False, np.array(path), L, f"no IK solution {s[i] * L * 1e3:.1f} mm along the move")
-        k = int(np.argmin(np.abs(cand - path[-1]).max(axis=1)))
-        if np.abs(cand[k] - path[-1]).max() > MAX_JOINT_STEP:
-            return LinearPath(False, np.array(path), L, f"the arm would change configuration "
-                              f"{s[i] * L * 1e3:.1f} mm along the move (joint step "
-                              f"{np.abs(cand[k] - path[-1]).max():.3f} rad)")
-        path.append(cand[k])
-    return LinearPath(True, np.array(path), L)
+        jump = np.abs(sols.q[:, i] - path[:, i - 1, None]).max(axis=-1)          # (K, S)
+        jump = np.where(sols.valid[:, i], jump, np.inf)
+        k = np.argmin(jump, axis=1)
+        best = jump[np.arange(K), k]
+        path[:, i] = sols.q[np.arange(K), i, k]
+        for c in np.flatnonzero((fail < 0) & ~(best <= MAX_JOINT_STEP)):
+            fail[c] = i
+            at = f"{s[i] * L[c] * 1e3:.1f} mm along the move"
+            why[c] = (f"no IK solution {at}" if not np.isfinite(best[c]) else
+                      f"the arm would change configuration {at} (joint step {best[c]:.3f} rad)")
+    return [LinearPath(True, path[c], float(L[c])) if fail[c] < 0 else
+            LinearPath(False, path[c, :fail[c]], float(L[c]), why[c]) for c in range(K)]

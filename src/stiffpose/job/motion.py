@@ -38,18 +38,57 @@ def samples_needed(scene, q0, q1, rho=None) -> int:
     return max(MIN_SAMPLES, int(np.ceil(travel / half)) + 1)
 
 
-def check_joint_move(scene, q0, q1, rho=None) -> MoveCheck:
-    """Check the joint-space segment ``q0 → q1`` [rad] for collisions (exact meshes at every sample)."""
+def densify(scene, Q, rho=None) -> tuple[np.ndarray, float]:
+    """The polyline ``Q (m, n)`` [rad] with samples inserted so that no body point moves more than half
+    the clearance between two; returns ``(samples (M, n), the largest such travel bound [m])``."""
     cs = scene.collision()
     rho = cs.sweep_radii() if rho is None else rho
-    q0, q1 = np.asarray(q0, float), np.asarray(q1, float)
-    m = samples_needed(scene, q0, q1, rho)
-    s = np.linspace(0.0, 1.0, m)
-    Q = q0 + s[:, None] * (q1 - q0)
-    lo, ls = cs.lower_bounds(Q)
-    step = float(np.abs(q1 - q0) @ rho) / (m - 1)
-    for i in range(m):
-        if not cs.feasible(Q[i], (lo[i], ls[i])):
-            rep = cs.report(Q[i])
-            return MoveCheck(False, i + 1, step, Q[i], tuple(rep.closest))
-    return MoveCheck(True, m, step)
+    Q = np.atleast_2d(np.asarray(Q, float))
+    out, step = [Q[:1]], 0.0
+    for a, b in zip(Q[:-1], Q[1:]):
+        k = samples_needed(scene, a, b, rho) - 1
+        out.append(a + np.linspace(0.0, 1.0, k + 1)[1:, None] * (b - a))
+        step = max(step, float(np.abs(b - a) @ rho) / k)
+    return np.concatenate(out), step
+
+
+def check_path(scene, Q, rho=None) -> MoveCheck:
+    """Check the joint-space polyline ``Q (m, n)`` [rad] (a joint move's segment, or a linear move's
+    interpolated joint path) for collisions along its whole length.
+
+    Every sample is proven clear: by its sphere bound, or by a pair distance (hull, else exact mesh)
+    measured at an earlier sample minus the largest travel since (conservative advancement: a pair at
+    distance d stays above ``d − travel`` for an obstacle, ``d − 2·travel`` between two moving bodies),
+    or by the exact meshes at that sample."""
+    S, step = densify(scene, Q, rho)
+    cs = scene.collision()
+    rho = cs.sweep_radii() if rho is None else rho
+    lo, ls = cs.lower_bounds(S)
+    travel = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(S, axis=0)) @ rho)])
+    poses = None
+    first, who = len(S), ()
+    for static, B, thr, f in ((True, lo, cs.clearance, 1.0), (False, ls, 0.0, 2.0)):
+        fail = ~((B >= thr) & (B > 0))                                   # samples the spheres do not clear
+        for k in np.flatnonzero(fail.any(axis=0)):
+            todo = np.flatnonzero(fail[:, k])
+            i = int(todo[0])
+            while i < first:
+                poses = cs.body_poses(S) if poses is None else poses
+                d = cs.pair_bound(poses[i], int(k), static, thr)
+                if not (d >= thr and d > 0):
+                    a, b = (cs.obstacle_pairs if static else cs.self_pairs)[k]
+                    first, who = i, (cs.bodies[a].name, (cs.static if static else cs.bodies)[b].name)
+                    break
+                nxt = todo[todo >= np.searchsorted(travel, travel[i] + (d - thr) / f, side="left")]
+                nxt = nxt[nxt > i]
+                if not len(nxt):
+                    break
+                i = int(nxt[0])
+    if first == len(S):
+        return MoveCheck(True, len(S), step)
+    return MoveCheck(False, first + 1, step, S[first], who)
+
+
+def check_joint_move(scene, q0, q1, rho=None) -> MoveCheck:
+    """Check the joint-space segment ``q0 → q1`` [rad] for collisions (exact meshes at every sample)."""
+    return check_path(scene, np.stack([np.asarray(q0, float), np.asarray(q1, float)]), rho)

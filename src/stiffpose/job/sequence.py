@@ -55,7 +55,9 @@ def hole_candidates(scene, hole, optimum, tolerance: float = 0.0, gamma_step_deg
         keep = obj <= optimum.objective * (1.0 + tolerance) * (1.0 + REL_EPS)
         q, br, obj = q[keep], br[keep], obj[keep]
     cs = scene.collision()
-    ok = np.array([cs.feasible(x) for x in q], dtype=bool) if len(q) else np.zeros(0, bool)
+    lo, ls = cs.lower_bounds(q)
+    P = cs.body_poses(q)
+    ok = np.array([cs.feasible(q[i], (lo[i], ls[i]), poses=P[i]) for i in range(len(q))], dtype=bool)
     q, br, obj = q[ok], br[ok], obj[ok]
     q = np.vstack([optimum.q[None], q])
     obj = np.concatenate([[optimum.objective], obj])
@@ -81,64 +83,102 @@ class Sequence:
     rounds: int
 
 
-def _ladder(order, pair_times, home_times):
-    start = home_times[order[0]][0]
-    edges = [pair_times[(a, b)] for a, b in zip(order[:-1], order[1:])]
-    path, total = shortest_path(start, edges, end=home_times[order[-1]][1])
-    return path, total
+#: hole-level costs for the first order: the best candidate pair towards this many nearest holes (by the
+#: optima's move times), the optima's move time towards the others
+NEAR = 12
 
 
-def move_tables(cands: list[Candidates], home, limits: MotionLimits):
-    """Move times between every pair of candidates of every two holes, and from / to home."""
-    N = len(cands)
-    home = np.asarray(home, float)
-    pair = {(a, b): move_times(limits, cands[a].q, cands[b].q) for a in range(N) for b in range(N) if a != b}
-    home_t = {a: (move_times(limits, home[None], cands[a].q)[0], move_times(limits, cands[a].q, home[None])[:, 0])
-              for a in range(N)}
-    return pair, home_t
+class MoveTables:
+    """Move times between candidates, computed when first needed and kept: ``pair(a, b) (K_a, K_b)`` [s]
+    between holes a and b, ``home(a)`` (to, from) home ``(K_a,)`` each; ``blocked`` candidates ``(a, i)``
+    read as ∞.  Only the pairs an order or a ladder asks for are ever computed (not K²N²)."""
+
+    def __init__(self, cands: list, home, limits: MotionLimits):
+        self.cands, self.limits = cands, limits
+        home = np.asarray(home, float)[None]
+        self._home = {a: (move_times(limits, home, c.q)[0], move_times(limits, c.q, home)[:, 0])
+                      for a, c in enumerate(cands)}
+        self._pair = {}
+        self.blocked = {}
+
+    def block(self, a: int, i: int):
+        self.blocked.setdefault(a, set()).add(i)
+
+    def _mask(self, a):
+        m = np.zeros(len(self.cands[a].q), bool)
+        m[list(self.blocked.get(a, ()))] = True
+        return m
+
+    def pair(self, a: int, b: int) -> np.ndarray:
+        if (a, b) not in self._pair:
+            self._pair[(a, b)] = move_times(self.limits, self.cands[a].q, self.cands[b].q)
+        E = self._pair[(a, b)]
+        if a in self.blocked or b in self.blocked:
+            E = E.copy()
+            E[self._mask(a)] = np.inf
+            E[:, self._mask(b)] = np.inf
+        return E
+
+    def home(self, a: int) -> tuple[np.ndarray, np.ndarray]:
+        to, back = self._home[a]
+        if a in self.blocked:
+            m = self._mask(a)
+            to, back = np.where(m, np.inf, to), np.where(m, np.inf, back)
+        return to, back
+
+    def hole_costs(self, pick=None) -> np.ndarray:
+        """``((N + 1), (N + 1))`` [s], node 0 home: with ``pick`` (candidate per hole) the chosen postures'
+        move times; without, the best candidate pair towards the :data:`NEAR` nearest holes."""
+        N = len(self.cands)
+        first = [int(np.argmin(self.home(a)[0])) if pick is None else pick[a] for a in range(N)]
+        Q = np.stack([c.q[k] for c, k in zip(self.cands, first)])
+        C = np.zeros((N + 1, N + 1))
+        C[1:, 1:] = move_times(self.limits, Q, Q)
+        for a in range(N):
+            to, back = self.home(a)
+            C[0, a + 1], C[a + 1, 0] = (to.min(), back.min()) if pick is None else (to[pick[a]], back[pick[a]])
+        if pick is None:
+            for a in range(N):
+                for b in np.argsort(C[a + 1, 1:])[:NEAR + 1]:
+                    if b != a:
+                        C[a + 1, b + 1] = self.pair(a, int(b)).min()
+        return C
 
 
-def sequence(cands: list[Candidates], home, limits: MotionLimits, max_rounds: int = 8, blocked=(),
-             tables=None) -> Sequence:
-    """The order and the choice: TSP on the best pairwise move times, the ladder on that order, then the
-    TSP on the chosen postures' move times, … until the order repeats (the best cycle found is kept).
+def _ladder(order, tables: MoveTables):
+    start = tables.home(order[0])[0]
+    edges = [tables.pair(a, b) for a, b in zip(order[:-1], order[1:])]
+    return shortest_path(start, edges, end=tables.home(order[-1])[1])
 
-    ``blocked``: candidates known to be unusable, ``(a, i)`` candidate i of hole a (no transition may
-    enter or leave it); ``tables``: precomputed :func:`move_tables`."""
+
+def move_tables(cands: list[Candidates], home, limits: MotionLimits) -> MoveTables:
+    """The :class:`MoveTables` of these candidates (from and to ``home``)."""
+    return MoveTables(cands, home, limits)
+
+
+def sequence(cands: list[Candidates], home, limits: MotionLimits, max_rounds: int = 8, tables=None) -> Sequence:
+    """The order and the choice: TSP on the hole-level move times (:meth:`MoveTables.hole_costs`), the
+    ladder on that order, then the TSP on the chosen postures' move times, … until the order repeats or
+    the cycle stops getting shorter (the best cycle found is kept).  ``tables``: a :func:`move_tables` (with its blocked candidates) to reuse."""
     N = len(cands)
     if N == 0:
         raise InfeasibleError("no holes to sequence")
-    home = np.asarray(home, float)
-    pair, home_t = tables if tables is not None else move_tables(cands, home, limits)
-    pair = {k: v.copy() for k, v in pair.items()}
-    home_t = {k: (v[0].copy(), v[1].copy()) for k, v in home_t.items()}
-    for a, i in blocked:
-        home_t[a][0][i] = home_t[a][1][i] = np.inf
-        for b in range(N):
-            if b != a:
-                pair[(a, b)][i, :] = np.inf
-                pair[(b, a)][:, i] = np.inf
-    C = np.zeros((N + 1, N + 1))
-    for a in range(N):
-        C[0, a + 1], C[a + 1, 0] = home_t[a][0].min(), home_t[a][1].min()
-        for b in range(N):
-            if a != b:
-                C[a + 1, b + 1] = pair[(a, b)].min()
+    tables = tables if tables is not None else move_tables(cands, home, limits)
+    C = tables.hole_costs()
     best, seen, rounds = None, set(), 0
     for rounds in range(1, max_rounds + 1):
         order = [i - 1 for i in tsp_order(C)]
         if tuple(order) in seen:
             break
         seen.add(tuple(order))
-        path, total = _ladder(order, pair, home_t)
-        if best is None or total < best[2] - 1e-12:
-            best = (order, path, total)
-        pick = {h: k for h, k in zip(order, path)}
-        for a in range(N):                       # the chosen postures' move times for the next order
-            C[0, a + 1], C[a + 1, 0] = home_t[a][0][pick[a]], home_t[a][1][pick[a]]
-            for b in range(N):
-                if a != b:
-                    C[a + 1, b + 1] = pair[(a, b)][pick[a], pick[b]]
+        path, total = _ladder(order, tables)
+        if best is not None and not total < best[2] * (1 - 1e-9):
+            break                                                  # no better cycle: order and ladder agree
+        best = (order, path, total)
+        if not np.isfinite(total):
+            break
+        pick = dict(zip(order, path))
+        C = tables.hole_costs([pick[a] for a in range(N)])        # the chosen postures' times, next order
     order, path, total = best
     if not np.isfinite(total):
         raise InfeasibleError("every order and choice of postures needs a blocked transition")
@@ -146,10 +186,10 @@ def sequence(cands: list[Candidates], home, limits: MotionLimits, max_rounds: in
     for h, k in zip(order, path):
         choice[h] = int(k)
     q = np.stack([cands[h].q[choice[h]] for h in range(N)])
-    # the legs' times, read from the tables the ladder used (no second ruckig pass)
-    mt = np.array([home_t[order[0]][0][choice[order[0]]]]
-                  + [pair[(a, b)][choice[a], choice[b]] for a, b in zip(order[:-1], order[1:])]
-                  + [home_t[order[-1]][1][choice[order[-1]]]])
+    # the legs' times, read from the tables the ladder used
+    mt = np.array([tables.home(order[0])[0][choice[order[0]]]]
+                  + [tables.pair(a, b)[choice[a], choice[b]] for a, b in zip(order[:-1], order[1:])]
+                  + [tables.home(order[-1])[1][choice[order[-1]]]])
     br = [int(cands[h].branch[choice[h]]) for h in order]
     flips = int(sum(a != b for a, b in zip(br[:-1], br[1:])))
     return Sequence(order, choice, q, mt, float(mt.sum()), flips, rounds)

@@ -45,17 +45,58 @@ def limits_of(robot, ramp_s: float = 0.25, jerk_s: float = 0.05, speed: float = 
 
 
 def move_time(limits: MotionLimits, q0, q1) -> float:
-    """Duration [s] of the time-optimal synchronised move from rest at ``q0`` to rest at ``q1`` [rad].
+    """Duration [s] of the time-optimal synchronised move from rest at ``q0`` to rest at ``q1`` [rad],
+    from ruckig (the program's move times).
 
     >>> lim = MotionLimits([1.0], [1.0], [1e9])
     >>> round(move_time(lim, [0.0], [2.0]), 6)        # trapezoid: 1 s ramp, 1 s cruise… = 3 s
     3.0
     """
-    return float(move_times(limits, np.asarray(q0, float)[None], np.asarray(q1, float)[None])[0, 0])
+    return float(ruckig_move_times(limits, np.asarray(q0, float)[None], np.asarray(q1, float)[None])[0, 0])
+
+
+def rest_to_rest(distance, velocity, acceleration, jerk) -> np.ndarray:
+    """Shortest time [s] of a one-joint move of ``distance`` [rad] from rest to rest under the limits
+    (broadcast): the symmetric jerk-limited profile — ramp to a peak velocity (through the acceleration
+    limit when a²/j ≤ v_peak), cruise if the distance allows the velocity limit, ramp down.
+
+    >>> float(rest_to_rest(2.0, 1.0, 1.0, 1e12).round(6))          # trapezoid: 1 + 1 + 1 s
+    3.0
+    >>> float(rest_to_rest(2.0, 9.0, 1e12, 1.0).round(6))          # jerk only: 4 (D / 2 j)^(1/3)
+    4.0
+    """
+    D = np.abs(np.asarray(distance, float))
+    v, a, j = (np.asarray(x, float) for x in (velocity, acceleration, jerk))
+
+    def ramp(V):                                     # time to reach V from rest (and to stop from V)
+        return np.where(V >= a * a / j, V / a + a / j, 2.0 * np.sqrt(V / j))
+
+    Tv = ramp(v)
+    Dv = v * Tv                                      # distance of the ramps up to v and down again
+    with np.errstate(invalid="ignore"):
+        V_acc = 0.5 * a * (np.sqrt((a / j) ** 2 + 4.0 * D / a) - a / j)     # peak with the acceleration limit
+        V_jerk = (0.5 * D * np.sqrt(j)) ** (2.0 / 3.0)                       # peak with jerk only
+    Vp = np.where(V_acc >= a * a / j, V_acc, V_jerk)
+    T = np.where(D >= Dv, 2.0 * Tv + (D - Dv) / v, 2.0 * ramp(np.minimum(Vp, v)))
+    return np.where(D > 0, T, 0.0)
 
 
 def move_times(limits: MotionLimits, Q0, Q1) -> np.ndarray:
-    """Durations ``(A, B)`` [s] of every move from ``Q0 (A, n)`` to ``Q1 (B, n)``."""
+    """Durations ``(A, B)`` [s] of every time-optimal synchronised rest-to-rest move from ``Q0 (A, n)`` to
+    ``Q1 (B, n)``: the slowest joint's :func:`rest_to_rest` time (the others are stretched to arrive
+    with it, as ruckig does; equal to :func:`ruckig_move_times` to round-off, tests/test_job.py) —
+    batched numpy for the order and ladder tables, ~10× faster than one ruckig call per pair.
+
+    >>> lim = MotionLimits([1.0, 1.0], [1.0, 1.0], [1e9, 1e9])
+    >>> move_times(lim, [[0.0, 0.0]], [[2.0, 0.5], [0.0, 0.0]]).round(6)
+    array([[3., 0.]])
+    """
+    Q0, Q1 = np.atleast_2d(np.asarray(Q0, float)), np.atleast_2d(np.asarray(Q1, float))
+    return rest_to_rest(Q1[None] - Q0[:, None], limits.velocity, limits.acceleration, limits.jerk).max(axis=-1)
+
+
+def ruckig_move_times(limits: MotionLimits, Q0, Q1) -> np.ndarray:
+    """Durations ``(A, B)`` [s] of every move from ``Q0 (A, n)`` to ``Q1 (B, n)``, one ruckig call each."""
     from ruckig import InputParameter, Result, Ruckig, Trajectory
     Q0, Q1 = np.atleast_2d(np.asarray(Q0, float)), np.atleast_2d(np.asarray(Q1, float))
     n = Q0.shape[1]

@@ -142,13 +142,23 @@ class JobProblem(Problem):
     def solve(self, progress: bool = False, **options) -> JobResult:
         from stiffpose.errors import InfeasibleError
         lim = limits_of(self.scenario.robot, self.ramp_s, self.jerk_s, self.speed)
-        say = None
+        bar, tasks = None, {}
         if progress:
             from rich.console import Console
-            con = Console(stderr=True)
-            say = lambda msg: con.print(f"job: {msg}…", highlight=False)     # noqa: E731
+            from rich.progress import Progress
+            bar = Progress(console=Console(stderr=True), transient=True)
+
+        def say(stage, done, total):
+            if stage not in tasks:
+                tasks[stage] = bar.add_task(stage, total=total)
+            bar.update(tasks[stage], completed=done + 1, total=total)
         try:
-            jp = plan_job(self.scenario, self.holes, self.home, lim, self.process, self.objective, progress=say)
+            if bar is not None:
+                with bar:
+                    jp = plan_job(self.scenario, self.holes, self.home, lim, self.process, self.objective,
+                                  progress=say)
+            else:
+                jp = plan_job(self.scenario, self.holes, self.home, lim, self.process, self.objective)
         except InfeasibleError as exc:
             return JobResult(Status.INFEASIBLE, str(exc), plan=None, problem=self)
         return JobResult(Status.OPTIMAL if self.scenario.robot.collision_checked else Status.FEASIBLE,
