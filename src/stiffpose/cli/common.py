@@ -157,6 +157,8 @@ def finish(result, as_json: bool, folder: Optional[Path], figures: bool = True) 
     if not as_json:
         for t in result.tables():
             out.print(t)
+        for n in result.notes:
+            out.print(f"note: {n}", highlight=False)
         if folder is not None:
             out.print(f"wrote {Path(folder) / 'result.json'}" + "".join(f", {w}" for w in written))
     st = result.status

@@ -51,7 +51,8 @@ class HolePlan:
     """One hole of the job: the chosen surface posture ``q`` and its ``standoff`` and ``bottom`` postures,
     ``branch``, ``deflection`` [m] (the objective), ``optimum`` [m] (its own best), compensation
     (``q_command`` at the surface and ``bottom_command`` at the feed's end, ``error_before``, ``error_after`` [m]
-    at the surface, ``compensated``), ``clearance`` [m] and ``pair``."""
+    at the surface, ``compensated``), ``clearance`` [m] and ``pair``; ``reach_time`` [s] of the joint
+    moves from the previous hole (or home) to its standoff."""
 
     hole: object
     q: np.ndarray
@@ -67,6 +68,7 @@ class HolePlan:
     compensated: bool
     clearance: float
     pair: tuple
+    reach_time: float = 0.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -154,7 +156,7 @@ def plan_job(scene, holes, home, limits: MotionLimits, process: Process = Proces
     seq, vias_of, _ = choose(scene, holes, stand, home, limits,
                              progress=lambda d, t: say("order, choice and transitions", d, t))
     lap("order and transitions")
-    moves, via, plans = [], [], []
+    moves, via, plans, reach = [], [], [], {}
     steps = [(-1, 0)] + [(h, seq.choice[h]) for h in seq.order] + [(-1, 0)]
     q_of = lambda h, k: home if h < 0 else stand[h].q[k]                              # noqa: E731
     name_of = lambda h: "home" if h < 0 else (holes[h].name or f"hole {h + 1}")     # noqa: E731
@@ -167,6 +169,7 @@ def plan_job(scene, holes, home, limits: MotionLimits, process: Process = Proces
         for x, y in zip(pts[:-1], pts[1:]):
             moves.append(("joint", f"{name_of(a)} → {name_of(b)}" + (f" (via, {v.how})" if v.points else ""),
                           np.stack([x, y]), move_time(limits, x, y)))
+            reach[b] = reach.get(b, 0.0) + moves[-1][3]
         if b >= 0:
             moves += _process_moves(scene, name_of(b), stand[b].q[j], surf[b][j], bott[b][j], process)
     lap("process motions")
@@ -184,7 +187,7 @@ def plan_job(scene, holes, home, limits: MotionLimits, process: Process = Proces
                               float(stand[h].objective[k]), float(optima[h].objective), comp.q_command[m],
                               comp_b.q_command[m], float(comp.error_before[m]), float(comp.error_after[m]),
                               bool(comp.converged[m] and comp_b.converged[m]), float(rep.clearance),
-                              tuple(rep.closest)))
+                              tuple(rep.closest), reach[h]))
     lap("compensation")
     total = float(sum(m[3] for m in moves))
     # baseline: each hole's own optimum, in pattern order, the same process moves

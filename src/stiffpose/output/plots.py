@@ -11,14 +11,14 @@ import numpy as np
 from stiffpose.io.files import write_atomic
 
 
-def _fig():
+def pyplot():
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     return plt
 
 
-def _save(fig, path) -> Path:
+def save_figure(fig, path) -> Path:
     buf = io.BytesIO()
     fig.savefig(buf, dpi=110, format=Path(path).suffix.lstrip(".") or "png")
     import matplotlib.pyplot as plt
@@ -28,7 +28,7 @@ def _save(fig, path) -> Path:
 
 def plot_workspace(cloud, path, max_points: int = 60_000, title: str = "") -> Path:
     """3-D cloud plus top / front / side views, functional vs near-singular samples."""
-    plt = _fig()
+    plt = pyplot()
     g = np.random.default_rng(0)
     idx = g.permutation(len(cloud.points))[:max_points]
     P, S = cloud.points[idx], cloud.singular[idx]
@@ -52,13 +52,13 @@ def plot_workspace(cloud, path, max_points: int = 60_000, title: str = "") -> Pa
         a.grid(alpha=0.3)
     fig.suptitle(title or f"{len(cloud.points)} samples, {cloud.singular.mean():.0%} near-singular")
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_zone(zone, path, title: str = "") -> Path:
     """α/β heat map of the predicted deflection (or reachability) with the exact
     boundary and the dissertation's estimate overlaid."""
-    plt = _fig()
+    plt = pyplot()
     A, B = np.rad2deg(zone.alpha), np.rad2deg(zone.beta)
     fig, ax = plt.subplots(figsize=(10, 5.2))
     if zone.deflection is not None:
@@ -87,7 +87,7 @@ def plot_zone(zone, path, title: str = "") -> Path:
                  f"{frac:.1f} % of the sphere of directions reachable (grey: unreachable)", fontsize=9)
     ax.legend(loc="lower right", fontsize=8)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 #: above this many holes the posture figure is a histogram, not one bar group per hole
@@ -95,7 +95,7 @@ MAX_BARS = 60
 
 
 def _plot_posture_summary(results, path, title: str) -> Path:
-    plt = _fig()
+    plt = pyplot()
     ok = [r for r in results if r.status.answered]
     fig, ax = plt.subplots(figsize=(7, 4.2))
     for lab, f, col in (("fixed γ = 0 (dissertation)", lambda r: r.baselines.get("fixed_gamma"), "0.7"),
@@ -108,12 +108,13 @@ def _plot_posture_summary(results, path, title: str) -> Path:
     ax.set_title(title or f"{len(results)} holes ({len(results) - len(ok)} infeasible)", fontsize=9)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
-def plot_postures(results, path, title: str = "") -> Path:
-    """Per-hole predicted deflection: planned posture vs the two baselines."""
-    plt = _fig()
+def plot_postures(results, path, title: str = "", note: str = "") -> Path:
+    """Per-hole predicted deflection: planned posture vs the two baselines; ``note`` (why the bars are
+    equal, when they are) printed under the chart."""
+    plt = pyplot()
     if len(results) > MAX_BARS:
         return _plot_posture_summary(results, path, title)
     names = [r.hole.name or f"#{i + 1}" for i, r in enumerate(results)]
@@ -135,8 +136,14 @@ def plot_postures(results, path, title: str = "") -> Path:
     ax.set_title(title or "drilling postures")
     ax.legend(fontsize=8)
     ax.grid(axis="y", alpha=0.3)
-    fig.tight_layout()
-    return _save(fig, path)
+    if note:
+        import textwrap
+        fig.text(0.01, 0.01, "\n".join(textwrap.wrap(note, 150)), fontsize=7.5, color="0.25", va="bottom")
+        fig.set_size_inches(fig.get_size_inches()[0], 5.4)
+        fig.tight_layout(rect=(0, 0.14, 1, 1))
+    else:
+        fig.tight_layout()
+    return save_figure(fig, path)
 
 
 def _rect(ax, x, y, yaw, sx, sy, **kw):
@@ -149,7 +156,7 @@ def _rect(ax, x, y, yaw, sx, sy, **kw):
 
 def plot_placement(problem, result, path, title: str = "") -> Path:
     """Floor map of the placement objective at the best yaw, the robot, the chosen and the naive table."""
-    plt = _fig()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(8, 7))
     m = result.map
     if m.get("objective") is not None:
@@ -193,13 +200,13 @@ def plot_placement(problem, result, path, title: str = "") -> Path:
     ax.legend(loc="lower left", fontsize=8, facecolor="0.85")
     ax.set_title(title or "worktable placement")
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_capability(cmap, path, title: str = "") -> Path:
     """Capability map: the best reachable fraction of tool directions over each vertical column
     (top view) and over each x–z column (side view)."""
-    plt = _fig()
+    plt = pyplot()
     c, f, h = cmap.centres, cmap.fraction, cmap.voxel
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.8))
     for ax, (i, j), lab in zip(axes, ((0, 1), (0, 2)), ("top view: x, y [m]", "side view: x, z [m]")):
@@ -214,4 +221,4 @@ def plot_capability(cmap, path, title: str = "") -> Path:
         ax.grid(alpha=0.3)
     fig.colorbar(sc, ax=axes, label="reachable tool directions [%] (best over the hidden axis)")
     fig.suptitle(title or f"capability map, {h * 100:.0f} cm voxels, {len(cmap.directions)} directions", fontsize=10)
-    return _save(fig, path)
+    return save_figure(fig, path)

@@ -42,11 +42,11 @@ def hole_defaults(doc: dict, where: str) -> dict:
     return out
 
 
-def kv_table(title: str, rows) -> Table:
+def kv_table(title: str, rows, justify: str = "right") -> Table:
     """A two-column quantity / value table."""
     t = Table(title=title)
     t.add_column("quantity")
-    t.add_column("value", justify="right")
+    t.add_column("value", justify=justify)
     for k, v in rows:
         t.add_row(k, v)
     return t
@@ -60,3 +60,31 @@ def fmt(v: float, spec: str = ".3f") -> str:
 
 def xyz(p) -> str:
     return ", ".join(fmt(v, ".3f") for v in np.asarray(p, float))
+
+
+def gain_note(results) -> str | None:
+    """Why every gain is 0 %, when it is: the deflection of these holes does not depend on γ."""
+    ok = [r for r in results if r.status.answered]
+    gains = [g for r in ok for g in (r.gain("fixed_gamma"), r.gain("coarse_20deg")) if g is not None]
+    if not gains or max(abs(g) for g in gains) >= 5e-4:
+        return None
+    return ("every gain is 0.0 %: for these holes the deflection does not depend on γ, the turn about the drill "
+            "axis — the TCP is on J6's axis and the load along it, so turning about the axis only turns J6 and "
+            "changes no joint torque — and both baselines find the same stiffest branch.  The search gains with "
+            "a tool off the J6 axis, a lateral load, a tilt cone or a free tool direction (docs/posture.md); "
+            "in a job, γ and the joint windings are what the order and the branch consistency use.")
+
+
+def stiffness_note(robot, thrust_and_deflection) -> str:
+    """Where the joint stiffness comes from, the tool stiffness it gives at these postures, and how far
+    to trust absolute µm.  ``thrust_and_deflection``: pairs (‖F‖ [N], predicted ‖δp‖ [m])."""
+    k = [f / d * 1e-6 for f, d in thrust_and_deflection if d and d > 0 and f > 0]
+    src = robot.stiffness_source or "not stated"
+    s = f"joint stiffness of {robot.name}: {src}"
+    if k:
+        s += f"; at these postures the tool yields {min(k):.1f}–{max(k):.1f} N/µm along the load"
+    if "Table 8-5" in src:
+        s += (".  The dissertation's own measured deflections are 100–500× larger than this table predicts "
+              "(docs/method.md §2): trust the rankings and relative gains (they depend on the stiffness ratios), "
+              "not the absolute µm, until you identify your robot (stiffpose identify)")
+    return s + "."

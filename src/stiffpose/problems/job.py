@@ -1,11 +1,11 @@
 """``kind = "job"``: a hole pattern (in a part frame placed in the cell) drilled as one program — order,
-postures, collision-checked motions, compensation, cycle time, and programs for the controller
-(docs/job.md; in progress: transitions the retract-height strategy cannot free make the job infeasible).
+postures, collision-checked motions, compensation, cycle time, programs for the controller, a 3-D view
+and a report figure (docs/job.md).
 
 Keys: ``scenario``, ``objective``, ``home`` (+ ``angle_unit``), ``[part]`` (xyz, rpy: the pattern's
 frame in the cell), ``[process]`` (thrust, torque, standoff, depth, approach_speed, feed_speed,
 retract_speed, tolerance, gamma_step_deg), ``[motion]`` (speed, ramp_s, jerk_s), ``[output]``
-(formats, j23_factor, uframe, utool), ``[[holes]]`` (point, axis in the part frame; name, thrust,
+(formats: csv, trajectory, fanuc, view; j23_factor, uframe, utool), ``[[holes]]`` (point, axis in the part frame; name, thrust,
 torque) and/or ``holes_csv``.
 """
 
@@ -27,7 +27,7 @@ from stiffpose.job.timing import limits_of
 from stiffpose.planning.hole import Hole
 from stiffpose.planning.holes import hole_from_table, read_holes
 from stiffpose.problems.base import Problem, Result
-from stiffpose.problems.common import kv_table, scenario_of
+from stiffpose.problems.common import fmt, kv_table, scenario_of, stiffness_note
 from stiffpose.problems.posture import OBJECTIVES
 from stiffpose.status import Status
 
@@ -35,7 +35,7 @@ KIND = "job"
 KEYS = ("scenario", "objective", "home", "angle_unit", "part", "process", "motion", "output", "holes", "holes_csv")
 PROCESS_KEYS = ("thrust", "torque", "standoff", "depth", "approach_speed", "feed_speed", "retract_speed",
                 "tolerance", "gamma_step_deg")
-FORMATS = ("csv", "trajectory", "fanuc")
+FORMATS = ("csv", "trajectory", "fanuc", "view")
 
 
 def _program(jp: JobPlan, robot):
@@ -73,8 +73,10 @@ class JobResult(Result):
         if jp is None:
             return {"kind": KIND, **super().to_dict()}
         return {"kind": KIND, **super().to_dict(), "cycle_time_s": jp.cycle_time, "flips": jp.flips,
-                "baseline": jp.baseline, "via": [list(v) for v in jp.via_home],
-                "holes": [{"name": h.hole.name, "q": h.q, "q_command": h.q_command, "standoff_q": h.standoff,
+                "baseline": jp.baseline,
+                "via": [{"from": a, "to": b, "points": n, "how": how} for a, b, n, how in jp.via_home],
+                "stages_s": jp.stages,
+                "holes": [{"name": h.hole.name, "reach_time_s": h.reach_time, "q": h.q, "q_command": h.q_command, "standoff_q": h.standoff,
                            "bottom_q": h.bottom, "bottom_command": h.bottom_command, "branch": h.branch,
                            "deflection_m": h.deflection, "optimum_m": h.optimum,
                            "error_uncompensated_m": h.error_before, "error_compensated_m": h.error_after,
@@ -87,24 +89,50 @@ class JobResult(Result):
         jp = self.plan
         if jp is None:
             return []
-        t = Table(title=f"{self.problem.name}: drilling job, {len(jp.holes)} holes in visiting order")
-        for c in ("#", "hole", "branch", "δ [µm]", "error w/o comp. [µm]", "with [µm]", "clear. [mm]", "closest pair"):
-            t.add_column(c, justify="left" if c in ("hole", "closest pair", "branch") else "right")
         from stiffpose.kinematics import BRANCH_NAMES
+        t = Table(title=f"{self.problem.name}: drilling job, {len(jp.holes)} holes in visiting order")
+        for c in ("#", "hole", "branch", "q [deg]", "δ [µm]", "error w/o comp. [µm]", "with [µm]", "clear. [mm]",
+                  "closest pair", "reach [s]"):
+            t.add_column(c, justify="left" if c in ("hole", "closest pair", "branch", "q [deg]") else "right",
+                         no_wrap=c != "closest pair")
         for i, h in enumerate(jp.holes, 1):
             t.add_row(str(i), h.hole.name, BRANCH_NAMES[h.branch] if h.branch >= 0 else "numeric",
-                      f"{h.deflection * 1e6:.2f}", f"{h.error_before * 1e6:.2f}", f"{h.error_after * 1e6:.3f}",
-                      f"{h.clearance * 1e3:.1f}", " ↔ ".join(h.pair))
+                      " ".join(fmt(v, ".0f") for v in np.rad2deg(h.q)), f"{h.deflection * 1e6:.2f}",
+                      f"{h.error_before * 1e6:.2f}", f"{h.error_after * 1e6:.3f}", f"{h.clearance * 1e3:.1f}",
+                      " ↔ ".join(h.pair), f"{h.reach_time:.2f}")
+        t.caption = ("δ: predicted TCP deflection at the chosen posture; error: the loaded TCP's distance from the "
+                     "hole without and with the compensated command; reach: joint-move time from the previous "
+                     "hole's standoff (or home)")
+        return [t, kv_table("what the job chose, and what it gained", self.choices(), justify="left")]
+
+    def choices(self) -> list[tuple[str, str]]:
+        """(quantity, value) rows: cycle time and configuration changes against pattern order, deflection,
+        compensation, via-points, placement."""
+        jp, pr = self.plan, self.problem
         b = jp.baseline
-        rows = [("cycle time [s]", f"{jp.cycle_time:.2f}"),
-                ("each hole's optimum in pattern order [s]", f"{b['cycle_time_s']:.2f}"),
-                ("saved", f"{100 * (1 - jp.cycle_time / b['cycle_time_s']):.1f} %"),
-                ("configuration changes (job / pattern order)", f"{jp.flips} / {b['flips']}"),
-                ("moves needing via-points", str(len(jp.via_home)))]
-        return [t, kv_table("totals", rows)]
+        d = np.array([h.deflection for h in jp.holes])
+        e0 = np.array([h.error_before for h in jp.holes])
+        e1 = np.array([h.error_after for h in jp.holes])
+        tol = pr.process.tolerance
+        return [
+            ("cycle time [s] (job / each hole's optimum in pattern order)",
+             f"{jp.cycle_time:.2f} / {b['cycle_time_s']:.2f} ({100 * (1 - jp.cycle_time / b['cycle_time_s']):.1f} % "
+             f"saved)"),
+            ("configuration changes (job / pattern order)", f"{jp.flips} / {b['flips']}"),
+            ("deflection: worst / mean [µm]", f"{d.max() * 1e6:.2f} / {d.mean() * 1e6:.2f}"),
+            ("deflection tolerance", f"{100 * tol:g} % — " + ("every hole at its own optimum; the order and branch "
+                                                               "choice use only equally stiff postures" if tol == 0
+                                                               else "each hole within it of its own optimum")),
+            ("loaded TCP error, worst: without / with compensation [µm]",
+             f"{e0.max() * 1e6:.2f} / {e1.max() * 1e6:.3f}"),
+            ("moves needing via-points", ", ".join(f"{a} → {b_} ({how})" for a, b_, _, how in jp.via_home) or "none"),
+            ("worktable placement", "as the cell places it (search it: stiffpose solve worktable_placement)"),
+            ("planning time [s]", f"{sum(jp.stages.values()):.1f}"),
+        ]
 
     def figures(self, out_dir: Path) -> list[Path]:
         from stiffpose.output.exports import joint_csv, joint_trajectory, fanuc_ls
+        from stiffpose.output.job_figure import plot_job
         import json
         jp, pr = self.plan, self.problem
         if jp is None:
@@ -120,6 +148,14 @@ class JobResult(Result):
         if "fanuc" in pr.formats:
             out.append(write_atomic(Path(out_dir) / "job.ls", fanuc_ls(pr.name, q, mots, pr.j23_factor, pr.uframe,
                                                                         pr.utool, comment="stiffpose job")))
+        if "view" in pr.formats:
+            from stiffpose.output.view import job_view
+            out.append(job_view(pr.scenario, jp, Path(out_dir) / "job_view.html", title=f"{pr.name}: "
+                                f"{len(jp.holes)} holes, cycle {jp.cycle_time:.1f} s, {jp.flips} configuration "
+                                f"change(s)"))
+        out.append(plot_job(jp, Path(out_dir) / "job.png", pr.process,
+                            title=f"{pr.name}: {len(jp.holes)} holes, {pr.scenario.name}",
+                            stiffness_note=self.notes[-1] if self.notes else ""))
         return out
 
 
@@ -161,7 +197,12 @@ class JobProblem(Problem):
                 jp = plan_job(self.scenario, self.holes, self.home, lim, self.process, self.objective)
         except InfeasibleError as exc:
             return JobResult(Status.INFEASIBLE, str(exc), plan=None, problem=self)
-        return JobResult(Status.OPTIMAL if self.scenario.robot.collision_checked else Status.FEASIBLE,
+        r = self.scenario.robot
+        notes = [] if r.collision_checked else [f"robot {r.name} has no meshes: its links were not "
+                                                 "collision-checked, only the tool"]
+        notes.append(stiffness_note(r, [(h.hole.thrust, h.deflection) for h in jp.holes]
+                                    if self.objective == "norm" else []))
+        return JobResult(Status.OPTIMAL if r.collision_checked else Status.FEASIBLE, notes=tuple(notes),
                          plan=jp, problem=self)
 
 

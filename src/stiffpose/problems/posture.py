@@ -20,7 +20,7 @@ from stiffpose.io.tomlfile import resolve
 from stiffpose.planning.holes import hole_from_table, read_holes
 from stiffpose.planning.posture import plan_postures
 from stiffpose.problems.base import Problem, Result
-from stiffpose.problems.common import fmt, hole_defaults, scenario_of
+from stiffpose.problems.common import fmt, gain_note, hole_defaults, scenario_of, stiffness_note
 from stiffpose.status import worst
 
 KIND = "posture"
@@ -85,7 +85,8 @@ class PostureBatch(Result):
 
     def figures(self, out_dir: Path) -> list[Path]:
         from stiffpose.output.plots import plot_postures
-        return [plot_postures(list(self.results), Path(out_dir) / "postures.png", title=self.title)]
+        return [plot_postures(list(self.results), Path(out_dir) / "postures.png", title=self.title,
+                              note=gain_note(self.results) or "")]
 
 
 @dataclass(frozen=True, eq=False)
@@ -100,8 +101,11 @@ class PostureProblem(Problem):
         rs = tuple(plan_postures(self.scenario, self.holes, objective=self.objective, tilt_deg=self.tilt_deg,
                                  progress=progress, **options))
         bad = [f"{r.hole.name or 'hole'}: {r.reason}" for r in rs if not r.status.answered]
+        notes = [n for n in (gain_note(rs), stiffness_note(self.scenario.robot, [
+            (r.hole.thrust, r.objective) for r in rs
+            if r.status.answered and r.objective_name == "norm"])) if n]
         return PostureBatch(worst(r.status for r in rs), ("no feasible posture for " + "; ".join(bad)) if bad else "",
-                            results=rs, title=f"{self.name}: {self.scenario.name}")
+                            tuple(notes), results=rs, title=f"{self.name}: {self.scenario.name}")
 
 
 def load(doc: dict, path) -> PostureProblem:
