@@ -184,7 +184,7 @@ def test_planning_with_a_numeric_ik_robot_unreachable_hole(root):
     m = sp.load_robot("fanuc_m10ia")
     u = sp.load_robot(root / "scenarios/robots/fanuc_m10ia/m10ia.urdf").with_stiffness(m.stiffness)
     r = sp.plan_posture(bare_scenario(u), sp.Hole([3.0, 0.0, 0.5], [0, 0, -1]))
-    assert r.status == "infeasible" and r.reason == "out of reach"
+    assert r.status == "infeasible" and r.reason.startswith("out of reach")
     ok = sp.plan_posture(bare_scenario(u), sp.Hole([0.9, 0.1, 0.5], [0, 0, -1]))
     ref = sp.plan_posture(bare_scenario(m), sp.Hole([0.9, 0.1, 0.5], [0, 0, -1]))
     assert ok.status == "optimal" and ok.objective == pytest.approx(ref.objective, rel=1e-9)

@@ -280,4 +280,31 @@ def test_infeasible_reason_outside_the_joint_limits():
     lo, hi = r.lower.copy(), r.upper.copy()
     lo[0], hi[0] = -0.1, 0.1                     # J1 nearly locked: a hole at 90° azimuth needs q1 ≈ ±90°
     res = sp.plan_posture(bare_scenario(replace(r, lower=lo, upper=hi)), sp.Hole([0.0, 0.9, 0.5], [0, 0, -1]))
-    assert res.status == "infeasible" and res.reason == "outside the joint limits"
+    assert res.status == "infeasible" and res.reason.startswith("outside the joint limits")
+
+
+def test_an_infeasible_hole_is_diagnosed_stage_by_stage(cell):
+    """Counts per stage and the colliding pairs by name: the named pair really is too close at the
+    planner's in-margin postures, by the oracle (URDF FK, FCL on the meshes written in the test)."""
+    import re
+    import oracle
+    r = sp.plan_posture(cell, sp.Hole([0.70, 0.30, 0.70], [0, 0, -1], thrust=100.0))
+    m = re.match(r"only colliding: (\d+) postures of 12 tool frames keep the limits and margins", r.reason)
+    assert m and int(m.group(1)) > 0, r.reason
+    assert "fixture block" in r.reason and "penetration up to" in r.reason
+    s = sp.plan_posture(cell, sp.Hole([0.32, 0.0, 1.2], [1, 0, 0], thrust=100.0))
+    assert re.search(r"postures per margin: wrist \d+, shoulder \d+, elbow \d+", s.reason), s.reason
+    # the oracle: every in-limit IK solution of a 12-turn sample at this hole collides with the fixture block
+    from stiffpose.frames import rot_z, transform
+    from stiffpose.planning.search import tool_frames
+    R = tool_frames(np.array([[0, 0, -1.0]]))[0][None] @ rot_z(np.deg2rad(np.arange(0, 360, 30.0)))
+    sols = cell.robot.ik(transform(R, np.broadcast_to([0.70, 0.30, 0.70], (12, 3))))
+    qs = sols.q[sols.valid]
+    assert len(qs) and all(min(oracle.body_obstacle_distances(q, CELL).values()) < cell.clearance for q in qs)
+
+
+def test_a_point_in_mm_typed_as_m_gets_a_unit_hint(cell):
+    r = sp.plan_posture(cell, sp.Hole([950.0, -150.0, 550.0], [0, 0, -1], thrust=100.0))
+    assert r.reason.startswith("out of reach") and "mm read as m" in r.reason and 'length_unit = "mm"' in r.reason
+    near = sp.plan_posture(cell, sp.Hole([3.0, 0.0, 0.5], [0, 0, -1], thrust=100.0))
+    assert "mm read as m" not in near.reason                 # 3 m is only a little beyond: no hint

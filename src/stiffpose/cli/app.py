@@ -32,7 +32,7 @@ def _root(version: bool = typer.Option(False, "--version", callback=_version, is
 
 for _fn in (kinematics.fk, kinematics.ik, planning.solve, identification.simulate, identification.identify,
             identification.design, kinematics.deflection, analysis.workspace, analysis.zone, planning.posture,
-            planning.place):
+            planning.place, planning.job):
     app.command(_fn.__name__)(guarded(_fn))
 
 

@@ -1,4 +1,4 @@
-"""``solve`` (any problem file, through the registry), ``posture`` and ``place``."""
+"""``solve`` (any problem file, through the registry), ``posture``, ``place`` and ``job``."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ def solve(problem: str = typer.Argument(..., help="A problem file, or a bundled 
           workers: Optional[int] = typer.Option(None, help="Worker processes where the kind uses them "
                                                           "(placement; default all cores)."),
           json: bool = JSON, out_dir_: Optional[str] = OUT):
-    """Run any problem file (kind = posture | placement | kinematics | identification | zone | workspace).
+    """Run any problem file (kind = posture | placement | kinematics | identification | zone | workspace | job).
 
     Writes result.json and the kind's figures to --out (default out/<problem name>/).
     """
@@ -84,3 +84,33 @@ def place(problem: str = typer.Argument(..., help="A placement problem file (or 
     if plot is not None:
         from stiffpose.output.plots import plot_placement
         plot_placement(p.spec, res.placement, plot, title=f"{p.spec.name}: worktable placement")
+
+
+def job(problem: str = typer.Argument("drill_job", help="A job problem file, or a bundled job's name."),
+        tolerance: Optional[float] = typer.Option(None, help="Deflection tolerance per hole, a fraction "
+                                                             "(0.05 = 5 % above its own optimum)."),
+        formats: Optional[str] = typer.Option(None, help="Comma-separated outputs: csv, trajectory, fanuc, view."),
+        json: bool = JSON, out_dir_: Optional[str] = OUT):
+    """Plan a drilling job (kind = job): order, postures, collision-checked motions, compensation, cycle
+    time; writes result.json, the programs (job.csv, job_trajectory.json, job.ls), job_view.html and job.png.
+    """
+    from stiffpose.problems import load_problem
+    from stiffpose.problems.job import FORMATS
+    p = load_problem(problem)
+    if p.KIND != "job":
+        raise InputError(f"{problem}: kind = {p.KIND!r}; stiffpose job needs a job problem (kind = \"job\"), "
+                         f"or use stiffpose solve")
+    if tolerance is not None:
+        if not 0 <= tolerance <= 1:
+            raise InputError(f"--tolerance: expected 0 … 1 (a fraction), got {tolerance}")
+        p = replace(p, process=replace(p.process, tolerance=tolerance))
+    if formats is not None:
+        fs = tuple(f.strip() for f in formats.split(",") if f.strip())
+        bad = [f for f in fs if f not in FORMATS]
+        if bad:
+            from stiffpose.io.schema import suggest
+            raise InputError(f"--formats: unknown format {bad[0]!r}{suggest(bad[0], FORMATS)}; "
+                             f"expected some of {', '.join(FORMATS)}")
+        p = replace(p, formats=fs)
+    folder = out_dir(out_dir_ if out_dir_ is not None else Path("out") / p.name)
+    finish(p.solve(progress=not json), json, folder)

@@ -29,3 +29,27 @@ def closest_points(cs, q) -> tuple[np.ndarray, np.ndarray, tuple, float]:
     res = fcl.DistanceResult()
     d = fcl.distance(a, b, fcl.DistanceRequest(enable_nearest_points=True), res)
     return np.array(res.nearest_points[0]), np.array(res.nearest_points[1]), tuple(rep.closest), float(max(d, 0.0))
+
+
+def violations(cs, q) -> list[tuple[str, str, float, float]]:
+    """Every pair posture ``q`` violates: ``(body, obstacle or body, distance [m], penetration [m])`` —
+    obstacle pairs closer than the clearance, and touching self pairs.  ``penetration`` is FCL's contact
+    depth (0 when the bodies only come too close; approximate between two meshes)."""
+    import fcl
+    poses = cs.body_poses(q)
+    out = []
+    for static, pairs in ((True, cs.obstacle_pairs), (False, cs.self_pairs)):
+        for i, j in pairs:
+            a = fcl.CollisionObject(cs.bodies[i].exact, fcl_transform(poses[i]))
+            other = cs.static[j] if static else cs.bodies[j]
+            b = fcl.CollisionObject(other.exact, fcl_transform(other.T_local if static else poses[j]))
+            d = max(float(fcl.distance(a, b, fcl.DistanceRequest(), fcl.DistanceResult())), 0.0)
+            if d >= (cs.clearance if static else 0.0) and d > 0:
+                continue
+            depth = 0.0
+            if d <= 0:
+                res = fcl.CollisionResult()
+                fcl.collide(a, b, fcl.CollisionRequest(num_max_contacts=16, enable_contact=True), res)
+                depth = max((c.penetration_depth for c in res.contacts), default=0.0)
+            out.append((cs.bodies[i].name, other.name, d, float(depth)))
+    return out

@@ -12,6 +12,8 @@ process seeds it with :data:`SEED`, so a fresh process plans the same job the sa
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from stiffpose.job.motion import check_path
@@ -20,14 +22,19 @@ from stiffpose.job.motion import check_path
 SEED = 20261213
 #: planning time per blocked move [s]
 TIME_S = 2.0
-_seeded = []
+
+
+@functools.lru_cache(maxsize=1)
+def _seed_once() -> bool:
+    """Seed OMPL's process-wide generator, once per process (OMPL's own state, not ours)."""
+    from ompl import util as ou
+    ou.RNG.setSeed(SEED)
+    return True
 
 
 def _quiet_and_seeded(ou):
     ou.setLogLevel(ou.LOG_ERROR)
-    if not _seeded:
-        ou.RNG.setSeed(SEED)
-        _seeded.append(True)
+    _seed_once()
 
 
 def rrt_connect(scene, q0, q1, time_s: float = TIME_S) -> list[np.ndarray] | None:

@@ -2,8 +2,8 @@
 postures, collision-checked motions, compensation, cycle time, programs for the controller, a 3-D view
 and a report figure (docs/job.md).
 
-Keys: ``scenario``, ``objective``, ``home`` (+ ``angle_unit``), ``[part]`` (xyz, rpy: the pattern's
-frame in the cell), ``[process]`` (thrust, torque, standoff, depth, approach_speed, feed_speed,
+Keys: ``scenario``, ``objective``, ``home`` (+ ``angle_unit``), ``length_unit`` (of the hole points and
+the part's xyz; default m), ``[part]`` (xyz, rpy: the pattern's frame in the cell), ``[process]`` (thrust, torque, standoff, depth, approach_speed, feed_speed,
 retract_speed, tolerance, gamma_step_deg), ``[motion]`` (speed, ramp_s, jerk_s), ``[output]``
 (formats: csv, trajectory, fanuc, view; j23_factor, uframe, utool), ``[[holes]]`` (point, axis in the part frame; name, thrust,
 torque) and/or ``holes_csv``.
@@ -32,7 +32,7 @@ from stiffpose.problems.posture import OBJECTIVES
 from stiffpose.status import Status
 
 KIND = "job"
-KEYS = ("scenario", "objective", "home", "angle_unit", "part", "process", "motion", "output", "holes", "holes_csv")
+KEYS = ("scenario", "objective", "home", "angle_unit", "length_unit", "part", "process", "motion", "output", "holes", "holes_csv")
 PROCESS_KEYS = ("thrust", "torque", "standoff", "depth", "approach_speed", "feed_speed", "retract_speed",
                 "tolerance", "gamma_step_deg")
 FORMATS = ("csv", "trajectory", "fanuc", "view")
@@ -212,19 +212,20 @@ def load(doc: dict, path) -> JobProblem:
     scene = scenario_of(doc, path)
     r = scene.robot
     au = schema.unit(doc, "angle_unit", where, "angle", "rad")
+    lu = schema.unit(doc, "length_unit", where, "length", "m")
     home = schema.numbers(doc, "home", where, r.n) * au
     if not r.within_limits(home):
         raise InputError(f"{where}: home: outside the joint limits (angle_unit = {doc.get('angle_unit', 'rad')!r})")
     pw = f"{where}: part"
     part = schema.fields(schema.table(doc, "part", where), pw, (), ("xyz", "rpy"))
-    T_part = xyz_rpy_to_transform(schema.numbers(part, "xyz", pw, 3, [0, 0, 0]),
+    T_part = xyz_rpy_to_transform(schema.numbers(part, "xyz", pw, 3, [0, 0, 0]) * lu,
                                   schema.numbers(part, "rpy", pw, 3, [0, 0, 0]) * au)
     prw = f"{where}: process"
     pr = schema.fields(schema.table(doc, "process", where, required=True), prw, ("thrust",), PROCESS_KEYS[1:])
     defaults = {"thrust": schema.number(pr, "thrust", prw, nonneg=True),
                 "torque": schema.number(pr, "torque", prw, 0.0)}
     proc = Process(**{k: schema.number(pr, k, prw, getattr(Process, k)) for k in PROCESS_KEYS[2:]})
-    local = [hole_from_table(t, f"{where}: holes[{i}]", defaults, name=f"hole {i + 1}")
+    local = [hole_from_table(t, f"{where}: holes[{i}]", defaults, lu, name=f"hole {i + 1}")
              for i, t in enumerate(schema.tables(doc, "holes", where))]
     if "holes_csv" in doc:
         local += read_holes(resolve(path, schema.string(doc, "holes_csv", where), f"{where}: holes_csv"), defaults)
