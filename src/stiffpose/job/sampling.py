@@ -12,8 +12,6 @@ process seeds it with :data:`SEED`, so a fresh process plans the same job the sa
 
 from __future__ import annotations
 
-import functools
-
 import numpy as np
 
 from stiffpose.job.motion import check_path
@@ -24,17 +22,12 @@ SEED = 20261213
 TIME_S = 2.0
 
 
-@functools.lru_cache(maxsize=1)
-def _seed_once() -> bool:
-    """Seed OMPL's process-wide generator, once per process (OMPL's own state, not ours)."""
-    from ompl import util as ou
-    ou.RNG.setSeed(SEED)
-    return True
-
-
 def _quiet_and_seeded(ou):
+    """Quiet OMPL and seed its process-wide generator with :data:`SEED` unless it already is (OMPL's
+    own state: it can be seeded only before its first sample)."""
     ou.setLogLevel(ou.LOG_ERROR)
-    _seed_once()
+    if ou.RNG.getSeed() != SEED:
+        ou.RNG.setSeed(SEED)
 
 
 def rrt_connect(scene, q0, q1, time_s: float = TIME_S) -> list[np.ndarray] | None:
