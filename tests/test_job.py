@@ -209,3 +209,81 @@ def test_a_job_on_plate_holes_is_verified_move_by_move():
         assert np.all(scene.robot.within_limits(path))
     total = sum(m[3] for m in jp.moves)
     assert jp.cycle_time == pytest.approx(total)
+
+
+def test_closed_form_move_times_equal_ruckig():
+    """The batched rest-to-rest times of the order and ladder tables against ruckig called here directly:
+    random moves, tiny ones (no cruise, no acceleration limit reached), zero moves, unequal limits."""
+    from stiffpose.job.timing import move_times
+    g = np.random.default_rng(3)
+    for lim in (limits_of(sp.load_robot("fanuc_m10ia")),
+                MotionLimits([1.0, 2, 3, 1, 1, 1], [0.5, 1, 10, 2, 3, 4], [100.0, 1, 5, 2e3, 0.3, 7])):
+        A = g.uniform(-2, 2, (30, 6))
+        B = np.concatenate([g.uniform(-2, 2, (10, 6)), A[:10] + g.normal(0, 1e-3, (10, 6)),
+                            A[10:20] + g.normal(0, 0.05, (10, 6)), A[20:21]])
+        np.testing.assert_allclose(move_times(lim, A, B), _ruckig_times(lim, A, B), rtol=1e-9, atol=1e-12)
+
+
+def test_a_collision_between_clear_ends_is_found_and_named():
+    """Both ends clear, the straight joint segment between them sweeps the tool through the table: the
+    check finds it and names the pair, and the oracle confirms the reported sample is too close."""
+    from stiffpose.job.motion import check_path
+    from stiffpose.scenario import load_scenario
+    scene = load_scenario(CELL)
+    prob = sp.load_problem(ROOT / "problems/drill_posture.toml")
+    a = sp.plan_posture(scene, prob.holes[0], baselines=False).q
+    b = sp.plan_posture(scene, prob.holes[9], baselines=False).q
+    for q in (a, b):
+        assert min(oracle.body_obstacle_distances(q, CELL).values()) >= scene.clearance - 1e-9
+    chk = check_path(scene, np.stack([a, b]))
+    assert not chk.ok and chk.pair[1] in ("worktable", "fixture block")
+    d = oracle.body_obstacle_distances(chk.blocked, CELL)
+    assert d[chk.pair[0]] < scene.clearance if chk.pair[0] in d else min(d.values()) < scene.clearance
+
+
+def test_rrt_connect_frees_a_blocked_move_and_the_oracle_agrees():
+    """A plate hole to the fixture face's back-branch posture: no straight joint move, RRT-Connect (OMPL)
+    finds via-points; every segment densely sampled by the oracle stays clear and inside the limits."""
+    from stiffpose.job.motion import check_path
+    from stiffpose.job.sampling import rrt_connect
+    from stiffpose.scenario import load_scenario
+    scene = load_scenario(CELL)
+    prob = sp.load_problem(ROOT / "problems/drill_posture.toml")
+    a = sp.plan_posture(scene, prob.holes[0], baselines=False).q
+    f1 = sp.plan_posture(scene, prob.holes[9], baselines=False).q.copy()   # back branch, J1 ≈ −144°
+    f1[2] += 2 * np.pi            # J3 at +200° rather than −160° (the winding home reaches; the job picks it too)
+    assert scene.robot.within_limits(f1) and scene.collision().feasible(f1)
+    assert not check_path(scene, np.stack([a, f1])).ok
+    vias = rrt_connect(scene, a, f1, time_s=10.0)
+    assert vias is not None and len(vias) >= 1
+    pts = np.stack([a] + vias + [f1])
+    r = scene.robot
+    for x, y in zip(pts[:-1], pts[1:]):
+        n = int(np.ceil(np.abs(y - x).max() / 0.01)) + 1                     # ≤ 0.01 rad per joint per sample
+        for t in np.linspace(0, 1, n):
+            q = x + t * (y - x)
+            assert np.all(q >= r.lower - 1e-12) and np.all(q <= r.upper + 1e-12)
+            assert min(oracle.body_obstacle_distances(q, CELL).values()) >= scene.clearance / 2
+
+
+def test_path_check_agrees_with_exact_checks_at_every_sample():
+    """The conservative-advancement check against the plain one (every densified sample checked exactly)
+    on random segments near the table: the same first colliding sample, or both clear."""
+    from stiffpose.job.motion import check_path, densify
+    from stiffpose.scenario import load_scenario
+    scene = load_scenario(CELL)
+    cs = scene.collision()
+    prob = sp.load_problem(ROOT / "problems/drill_posture.toml")
+    base = sp.plan_posture(scene, prob.holes[4], baselines=False).q
+    g = np.random.default_rng(5)
+    outcomes = set()
+    for _ in range(12):
+        a, b = base + g.normal(0, 0.15, 6), base + g.normal(0, 0.15, 6)
+        S, _ = densify(scene, np.stack([a, b]))
+        plain = next((i for i, q in enumerate(S) if not cs.feasible(q)), -1)
+        chk = check_path(scene, np.stack([a, b]))
+        assert chk.ok == (plain < 0)
+        if not chk.ok:
+            assert chk.samples == plain + 1
+        outcomes.add(chk.ok)
+    assert outcomes == {True, False}                          # the sample has both kinds of segment

@@ -84,10 +84,30 @@ def test_drill_job_problem_states_its_outcome(tmp_path):
     for h in d["holes"]:
         assert h["deflection_m"] <= h["optimum_m"] * (1 + 1e-9)
         assert h["compensated"] and h["error_compensated_m"] < 1e-6 < h["error_uncompensated_m"]
-    for f in ("job.csv", "job_trajectory.json", "job.ls", "result.json"):
+    for f in ("job.csv", "job_trajectory.json", "job.ls", "result.json", "job_view.html", "job.png"):
         assert (tmp_path / f).is_file()
+    assert any("Table 8-5" in n and "100–500×" in n for n in d["notes"])    # how far to trust the µm
+    assert {v["how"] for v in d["via"]} <= {"lift 0.1 m", "lift 0.2 m", "lift 0.35 m", "lift 0.5 m", "home", "swing",
+                                           "lift and swing", "RRT-Connect", "through home"}
     q_ls = read_fanuc_ls_joints((tmp_path / "job.ls").read_text())
     first = np.array(d["holes"][0]["q_command"])
     assert np.abs(q_ls - first).max(axis=1).min() < np.deg2rad(1e-3)        # the compensated posture is programmed
     traj = json.loads((tmp_path / "job_trajectory.json").read_text())
     assert traj["points"][-1]["time_from_start"]["sec"] == int(d["cycle_time_s"])
+
+
+def test_job_command_runs_the_bundled_job_and_checks_its_options(tmp_path):
+    from typer.testing import CliRunner
+    from stiffpose.cli import app
+    bad = CliRunner().invoke(app, ["job", "--formats", "csv,veiw"])
+    assert bad.exit_code == 2 and "did you mean 'view'" in bad.stderr
+    wrong = CliRunner().invoke(app, ["job", "drill_posture"])
+    assert wrong.exit_code == 2 and "needs a job problem" in wrong.stderr
+    tol = CliRunner().invoke(app, ["job", "--tolerance", "2"])
+    assert tol.exit_code == 2 and "--tolerance" in tol.stderr
+
+
+def test_posture_results_say_why_every_gain_is_zero():
+    res = sp.solve("drill_posture")
+    assert any(n.startswith("every gain is 0.0 %") for n in res.notes)
+    assert any("tool yields" in n and "N/µm" in n for n in res.notes)
