@@ -17,7 +17,7 @@ import numpy as np
 
 from stiffpose.errors import InfeasibleError, InputError
 from stiffpose.job.compensate import compensate
-from stiffpose.job.linear import linear_path, linear_paths
+from stiffpose.job.linear import linear_paths
 from stiffpose.job.motion import check_path
 from stiffpose.job.sequence import Candidates, hole_candidates
 from stiffpose.job.timing import MotionLimits, move_time
@@ -88,8 +88,8 @@ class JobPlan:
 
 
 def _standoffs(robot, cands: Candidates, hole, process: Process):
-    """Standoff and bottom postures of each candidate (linear moves in its branch); drops candidates whose
-    linear moves fail."""
+    """Standoff and bottom postures of each candidate (linear moves in its branch), and those moves' joint
+    paths (surface → standoff, surface → bottom); drops candidates whose linear moves fail."""
     d = np.asarray(cands.optimum.axis, float)
     T = robot.fk(cands.q)                                               # (K, 4, 4)
     Ts, Tb = T.copy(), T.copy()
@@ -102,23 +102,23 @@ def _standoffs(robot, cands: Candidates, hole, process: Process):
                               f"({up[0].reason or down[0].reason})")
     idx = np.array(keep)
     return (Candidates(np.array([up[k].q[-1] for k in keep]), cands.objective[idx], cands.branch[idx],
-                       cands.optimum), cands.q[idx], np.array([down[k].q[-1] for k in keep]))
+                       cands.optimum), cands.q[idx], np.array([down[k].q[-1] for k in keep]),
+            [(up[k].q, down[k].q) for k in keep])
 
 
-def _process_moves(scene, name, q_s, q_h, q_b, process: Process):
-    """The approach, feed and two retracts of one hole, each checked along its interpolated path."""
-    r = scene.robot
+def _process_moves(scene, name, up, down, process: Process):
+    """The approach, feed and two retracts of one hole (``up``: the joint path surface → standoff,
+    ``down``: surface → bottom), each checked along its path."""
     feed_scene = replace(scene, clearance=0.0)
     out = []
-    for kind, a, b, sc, speed, L in (("approach", q_s, q_h, scene, process.approach_speed, process.standoff),
-                                     ("feed", q_h, q_b, feed_scene, process.feed_speed, process.depth),
-                                     ("retract", q_b, q_h, feed_scene, process.retract_speed, process.depth),
-                                     ("retract", q_h, q_s, scene, process.retract_speed, process.standoff)):
-        path = linear_path(r, a, r.fk(b))
-        chk = check_path(sc, path.q)
+    for kind, path, sc, speed, L in (("approach", up[::-1], scene, process.approach_speed, process.standoff),
+                                     ("feed", down, feed_scene, process.feed_speed, process.depth),
+                                     ("retract", down[::-1], feed_scene, process.retract_speed, process.depth),
+                                     ("retract", up, scene, process.retract_speed, process.standoff)):
+        chk = check_path(sc, path)
         if not chk.ok:
             raise InfeasibleError(f"{name}: the {kind} collides: {chk.pair[0]} ↔ {chk.pair[1]}")
-        out.append((kind, f"{name} {kind}", path.q, L / speed))
+        out.append((kind, f"{name} {kind}", path, L / speed))
     return out
 
 
@@ -145,11 +145,13 @@ def plan_job(scene, holes, home, limits: MotionLimits, process: Process = Proces
     if bad:
         raise InfeasibleError("no feasible posture for " + "; ".join(bad))
     lap("postures")
-    stand, surf, bott = [], [], []
+    stand, surf, bott, lines = [], [], [], []
     for i, (h, o) in enumerate(zip(holes, optima)):
         say("candidates and their linear moves", i, len(holes))
-        c, s_, b_ = _standoffs(r, hole_candidates(scene, h, o, process.tolerance, process.gamma_step_deg), h, process)
+        c, s_, b_, l_ = _standoffs(r, hole_candidates(scene, h, o, process.tolerance, process.gamma_step_deg), h,
+                                   process)
         stand.append(c)
+        lines.append(l_)
         surf.append(s_)
         bott.append(b_)
     lap("candidates")
@@ -171,7 +173,7 @@ def plan_job(scene, holes, home, limits: MotionLimits, process: Process = Proces
                           np.stack([x, y]), move_time(limits, x, y)))
             reach[b] = reach.get(b, 0.0) + moves[-1][3]
         if b >= 0:
-            moves += _process_moves(scene, name_of(b), stand[b].q[j], surf[b][j], bott[b][j], process)
+            moves += _process_moves(scene, name_of(b), *lines[b][j], process)
     lap("process motions")
     # compensation of every hole at once (surface and bottom), exact clearance reports
     order = seq.order

@@ -14,7 +14,7 @@ from stiffpose.analysis.singularity import within_margins
 from stiffpose.errors import InfeasibleError
 from stiffpose.frames import rot_z, transform
 from stiffpose.job.ladder import shortest_path
-from stiffpose.job.order import tsp_order
+from stiffpose.job.order import budget, tsp_order
 from stiffpose.job.timing import MotionLimits, move_times
 from stiffpose.planning.posture import plan_posture
 from stiffpose.planning.search import tool_frames
@@ -128,12 +128,22 @@ class MoveTables:
 
     def hole_costs(self, pick=None) -> np.ndarray:
         """``((N + 1), (N + 1))`` [s], node 0 home: with ``pick`` (candidate per hole) the chosen postures'
-        move times; without, the best candidate pair towards the :data:`NEAR` nearest holes."""
+        move times (only the rows and columns of holes whose pick changed since the last call are
+        recomputed); without, the best candidate pair towards the :data:`NEAR` nearest holes."""
         N = len(self.cands)
         first = [int(np.argmin(self.home(a)[0])) if pick is None else pick[a] for a in range(N)]
         Q = np.stack([c.q[k] for c, k in zip(self.cands, first)])
-        C = np.zeros((N + 1, N + 1))
-        C[1:, 1:] = move_times(self.limits, Q, Q)
+        last = getattr(self, "_last", None)
+        if pick is not None and last is not None:
+            C, Q0 = last[0].copy(), last[1]
+            ch = np.flatnonzero(np.any(Q != Q0, axis=1))
+            if len(ch):
+                C[1 + ch, 1:] = move_times(self.limits, Q[ch], Q)
+                C[1:, 1 + ch] = move_times(self.limits, Q, Q[ch])
+        else:
+            C = np.zeros((N + 1, N + 1))
+            C[1:, 1:] = move_times(self.limits, Q, Q)
+        np.fill_diagonal(C, 0.0)
         for a in range(N):
             to, back = self.home(a)
             C[0, a + 1], C[a + 1, 0] = (to.min(), back.min()) if pick is None else (to[pick[a]], back[pick[a]])
@@ -142,6 +152,8 @@ class MoveTables:
                 for b in np.argsort(C[a + 1, 1:])[:NEAR + 1]:
                     if b != a:
                         C[a + 1, b + 1] = self.pair(a, int(b)).min()
+        else:
+            self._last = (C, Q)
         return C
 
 
@@ -167,7 +179,8 @@ def sequence(cands: list[Candidates], home, limits: MotionLimits, max_rounds: in
     C = tables.hole_costs()
     best, seen, rounds = None, set(), 0
     for rounds in range(1, max_rounds + 1):
-        order = [i - 1 for i in tsp_order(C)]
+        # the first order gets the full search budget, the later ones (small changes) a quarter
+        order = [i - 1 for i in tsp_order(C, budget(N + 1) / (1 if rounds == 1 else 4))]
         if tuple(order) in seen:
             break
         seen.add(tuple(order))

@@ -57,8 +57,13 @@ def move_time(limits: MotionLimits, q0, q1) -> float:
 
 def rest_to_rest(distance, velocity, acceleration, jerk) -> np.ndarray:
     """Shortest time [s] of a one-joint move of ``distance`` [rad] from rest to rest under the limits
-    (broadcast): the symmetric jerk-limited profile — ramp to a peak velocity (through the acceleration
-    limit when a²/j ≤ v_peak), cruise if the distance allows the velocity limit, ramp down.
+    (broadcast): the symmetric jerk-limited profile.  With ``D_a = 2a³/j²`` (the shortest move that
+    reaches the acceleration limit) and ``D_v`` (the shortest that reaches the velocity limit):
+
+    * ``D ≥ D_v``: ``2 T_v + (D − D_v) / v``, ``T_v`` the ramp time to v (``v/a + a/j``, or ``2√(v/j)``
+      when v < a²/j);
+    * ``D_a ≤ D < D_v``: ``√((a/j)² + 4D/a) + a/j``;
+    * ``D < D_a``: ``4 ∛(D / 2j)``.
 
     >>> float(rest_to_rest(2.0, 1.0, 1.0, 1e12).round(6))          # trapezoid: 1 + 1 + 1 s
     3.0
@@ -67,18 +72,13 @@ def rest_to_rest(distance, velocity, acceleration, jerk) -> np.ndarray:
     """
     D = np.abs(np.asarray(distance, float))
     v, a, j = (np.asarray(x, float) for x in (velocity, acceleration, jerk))
-
-    def ramp(V):                                     # time to reach V from rest (and to stop from V)
-        return np.where(V >= a * a / j, V / a + a / j, 2.0 * np.sqrt(V / j))
-
-    Tv = ramp(v)
-    Dv = v * Tv                                      # distance of the ramps up to v and down again
-    with np.errstate(invalid="ignore"):
-        V_acc = 0.5 * a * (np.sqrt((a / j) ** 2 + 4.0 * D / a) - a / j)     # peak with the acceleration limit
-        V_jerk = (0.5 * D * np.sqrt(j)) ** (2.0 / 3.0)                       # peak with jerk only
-    Vp = np.where(V_acc >= a * a / j, V_acc, V_jerk)
-    T = np.where(D >= Dv, 2.0 * Tv + (D - Dv) / v, 2.0 * ramp(np.minimum(Vp, v)))
-    return np.where(D > 0, T, 0.0)
+    full = v >= a * a / j                                            # the ramp to v reaches the acceleration limit
+    Tv = np.where(full, v / a + a / j, 2.0 * np.sqrt(v / j))
+    Dv = v * Tv
+    Da = 2.0 * a ** 3 / j ** 2
+    T = np.where(D >= Dv, 2.0 * Tv + (D - Dv) / v,
+                 np.where(D >= Da, np.sqrt((a / j) ** 2 + 4.0 * D / a) + a / j, 4.0 * np.cbrt(D / (2.0 * j))))
+    return T
 
 
 def move_times(limits: MotionLimits, Q0, Q1) -> np.ndarray:
