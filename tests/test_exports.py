@@ -14,21 +14,29 @@ from stiffpose.output.exports import (fanuc_ls, from_fanuc, joint_csv, joint_tra
 
 def test_j2_j3_interaction_closed_form():
     q = np.deg2rad([[12.0, 30.0, -45.0, 5.0, -60.0, 170.0]])
-    np.testing.assert_allclose(to_fanuc(q), [[12.0, 30.0, -15.0, 5.0, -60.0, 170.0]], atol=1e-12)
+    np.testing.assert_allclose(to_fanuc(q), [[12.0, 30.0, -75.0, 5.0, -60.0, 170.0]], atol=1e-12)
     np.testing.assert_allclose(to_fanuc(q, j23_factor=0), [[12.0, 30.0, -45.0, 5.0, -60.0, 170.0]], atol=1e-12)
-    assert to_fanuc(q, j23_factor=-1)[0, 2] == pytest.approx(-75.0)
+    assert to_fanuc(q, j23_factor=-1)[0, 2] == pytest.approx(-15.0)
     np.testing.assert_allclose(from_fanuc(to_fanuc(q)), q, atol=1e-15)
     with pytest.raises(sp.InputError, match="j23_factor"):
         to_fanuc(q, j23_factor=2)
 
 
-def test_the_urdf_fact_behind_the_open_sign_question():
+def test_pendant_j3_is_the_forearm_angle_from_the_horizontal():
     """docs/exports.md: in the M-10iA URDF the forearm keeps its orientation when q2 and q3 turn by the
-    same angle (J2 turns about +y, J3 about −y) — the fact to check the driver's J23 sign against."""
+    same angle (J2 turns about +y, J3 about −y), so the pendant's J3 (the forearm from the horizontal)
+    is q3 − q2: to_fanuc keeps J3 fixed exactly when the forearm's orientation is fixed — and it is
+    ROS-Industrial's published example (fanuc_experimental#17: joint_2 0.5467 rad, joint_3 −0.0352 rad,
+    pendant J3 −33.342°)."""
     r = sp.load_robot("fanuc_m10ia")
-    F0 = r.body_frames(np.zeros(6))[3][:3, :3]
-    assert np.abs(r.body_frames(np.deg2rad([0, 30, 30, 0, 0, 0]))[3][:3, :3] - F0).max() < 1e-12
-    assert np.abs(r.body_frames(np.deg2rad([0, 30, -30, 0, 0, 0]))[3][:3, :3] - F0).max() > 0.5
+    g = np.random.default_rng(2)
+    for _ in range(5):
+        q = g.uniform(-1, 1, 6)
+        d = g.uniform(-0.5, 0.5)
+        q2 = q + np.array([0, d, d, 0, 0, 0])
+        same = np.abs(r.body_frames(q2)[3][:3, :3] - r.body_frames(q)[3][:3, :3]).max() < 1e-12
+        assert same and to_fanuc(q2)[2] == pytest.approx(to_fanuc(q)[2], abs=1e-9)
+    assert to_fanuc([0.0, 0.5467115640640259, -0.035214900970458984, 0, 0, 0])[2] == pytest.approx(-33.342, abs=1e-3)
 
 
 def test_ls_round_trip_and_structure():

@@ -2,10 +2,11 @@
 program in text form (``.ls``) with joint positions as the teach pendant shows them.
 
 FANUC controllers couple J2 and J3: the pendant's J3 is the angle of the forearm from the horizontal,
-i.e. ``J3_pendant = q3 + f · q2`` with the URDF joint angles of ROS-Industrial's FANUC support
-packages; ROS-Industrial's ``fanuc_driver`` calls ``f`` ``J23_factor`` (1 for most FANUC arms, the
-M-10iA among them; −1 or 0 for a few). Every other joint is the URDF's angle in degrees.  See
-docs/exports.md for what each file assumes.
+i.e. ``J3_pendant = q3 − f · q2`` with the URDF joint angles of ROS-Industrial's FANUC support
+packages, where ROS-Industrial's ``fanuc_driver`` calls ``f`` ``J23_factor`` (1 for most FANUC arms,
+the M-10iA among them; −1 or 0 for a few): its ``linkage_transform`` maps ``J3 + factor · J2`` and the
+driver calls it with ``−J23_factor`` when it sends points to the controller.  Every other joint is the
+URDF's angle in degrees.  See docs/exports.md for what each file assumes.
 """
 
 from __future__ import annotations
@@ -26,19 +27,19 @@ def to_fanuc(q, j23_factor: int = 1) -> np.ndarray:
     """Pendant joint angles [deg] of URDF postures ``q (..., 6)`` [rad].
 
     >>> to_fanuc(np.deg2rad([10, 20, 30, 0, -90, 0])).round(6).tolist()
-    [10.0, 20.0, 50.0, 0.0, -90.0, 0.0]
+    [10.0, 20.0, 10.0, 0.0, -90.0, 0.0]
     """
     if j23_factor not in (-1, 0, 1):
         raise InputError(f"j23_factor: expected -1, 0 or 1, got {j23_factor!r}")
     d = np.rad2deg(np.asarray(q, float)).copy()
-    d[..., 2] = d[..., 2] + j23_factor * d[..., 1]
+    d[..., 2] = d[..., 2] - j23_factor * d[..., 1]
     return d
 
 
 def from_fanuc(deg, j23_factor: int = 1) -> np.ndarray:
     """URDF postures [rad] of pendant joint angles ``deg (..., 6)`` [deg] (the inverse of :func:`to_fanuc`)."""
     d = np.asarray(deg, float).copy()
-    d[..., 2] = d[..., 2] - j23_factor * d[..., 1]
+    d[..., 2] = d[..., 2] + j23_factor * d[..., 1]
     return np.deg2rad(d)
 
 
@@ -59,7 +60,7 @@ def fanuc_ls(name: str, q, motions, j23_factor: int = 1, uframe: int = 0, utool:
     if len(motions) != len(Q):
         raise InputError(f"fanuc_ls: {len(Q)} points but {len(motions)} motions")
     prog = _name(name)
-    mn = [f"  1:  ! stiffpose: joint positions, J3 = q3 + ({j23_factor}) * q2, UFRAME {uframe}, UTOOL {utool} ;"]
+    mn = [f"  1:  ! stiffpose: joint positions, J3 = q3 - ({j23_factor}) * q2, UFRAME {uframe}, UTOOL {utool} ;"]
     pos = []
     for i, ((kind, speed, term), qd) in enumerate(zip(motions, Q), start=1):
         if kind not in ("J", "L"):
