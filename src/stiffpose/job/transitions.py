@@ -22,6 +22,9 @@ from stiffpose.job.sequence import move_tables, sequence
 LIFTS = (0.1, 0.2, 0.35, 0.5)
 #: RRT-Connect's time [s] to find, from home, a reachable candidate of a hole nothing else reaches
 HOLE_TIME_S = 10.0
+#: when a hole is settled, the candidates nearest (in joint space) the one RRT-Connect reached that are
+#: tried by a straight checked move from it; the others are dropped (they cannot be shown reachable cheaply)
+SETTLE_JOIN = 8
 
 
 @dataclass(frozen=True, eq=False)
@@ -82,8 +85,9 @@ def choose(scene, holes, stand, home, limits, progress=None):
 
     A transition nothing frees goes through home: each end's path from home is the retract-height
     strategy's or, when that fails, the hole is *settled* once — RRT-Connect from home to all its
-    candidates at once finds one it reaches, the candidates a checked straight move joins to that one
-    share its path, the rest are dropped and the job is sequenced again (at most once per hole)."""
+    candidates at once finds one it reaches, the :data:`SETTLE_JOIN` nearest candidates that a checked
+    straight move joins to that one share its path, the rest are dropped and the job is sequenced again
+    (at most once per hole)."""
     from stiffpose.job.sampling import rrt_connect_any
     tables = move_tables(stand, home, limits)
     vias_of, home_path, settled = {}, {}, set()
@@ -101,10 +105,11 @@ def choose(scene, holes, stand, home, limits, progress=None):
         vias, g = found
         best = free[g]
         home_path[(h, best)] = vias
+        near = sorted(free, key=lambda k: float(np.abs(Q[k] - Q[best]).max()))[:SETTLE_JOIN + 1]
         for k in free:
             if (h, k) in home_path:
                 continue
-            if check_path(scene, np.stack([Q[best], Q[k]])).ok:
+            if k in near and check_path(scene, np.stack([Q[best], Q[k]])).ok:
                 home_path[(h, k)] = vias + [Q[best]]
             else:
                 tables.block(h, k)
