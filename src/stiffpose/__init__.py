@@ -22,6 +22,7 @@ from stiffpose.planning.posture import Hole, PostureResult, plan_posture, plan_p
 from stiffpose.planning.holes import read_holes
 from stiffpose.planning.placement import PlacementProblem, PlacementResult, place_worktable
 from stiffpose.problems import Problem, Result, load_problem, solve
+from stiffpose.problems.job import JobProblem, JobResult, plan_job
 from stiffpose.status import Status
 from stiffpose.analysis.singularity import SingularityLimits, SingularityMargins, singularity_margins
 
@@ -37,5 +38,5 @@ __all__ = [
     "CapabilityMap", "WorkspaceCloud", "capability_map", "workspace_cloud",
     "Scenario", "load_scenario", "Hole", "PostureResult", "plan_posture", "plan_postures", "read_holes",
     "PlacementProblem", "PlacementResult", "load_problem", "place_worktable",
-    "Problem", "Result", "Status", "solve",
+    "Problem", "Result", "Status", "solve", "JobProblem", "JobResult", "plan_job",
 ]

@@ -22,7 +22,8 @@ from stiffpose.frames import xyz_rpy_to_transform
 from stiffpose.io import schema
 from stiffpose.io.files import write_atomic
 from stiffpose.io.tomlfile import resolve
-from stiffpose.job.plan import JobPlan, Process, plan_job
+from stiffpose.job.plan import JobPlan, Process
+from stiffpose.job.plan import plan_job as plan_job_motions
 from stiffpose.job.timing import limits_of
 from stiffpose.planning.hole import Hole
 from stiffpose.planning.holes import hole_from_table, read_holes
@@ -191,10 +192,10 @@ class JobProblem(Problem):
         try:
             if bar is not None:
                 with bar:
-                    jp = plan_job(self.scenario, self.holes, self.home, lim, self.process, self.objective,
+                    jp = plan_job_motions(self.scenario, self.holes, self.home, lim, self.process, self.objective,
                                   progress=say)
             else:
-                jp = plan_job(self.scenario, self.holes, self.home, lim, self.process, self.objective)
+                jp = plan_job_motions(self.scenario, self.holes, self.home, lim, self.process, self.objective)
         except InfeasibleError as exc:
             return JobResult(Status.INFEASIBLE, str(exc), plan=None, problem=self)
         r = self.scenario.robot
@@ -255,3 +256,21 @@ def load(doc: dict, path) -> JobProblem:
                       jerk_s=schema.number(mo, "jerk_s", mw, 0.05, positive=True), formats=tuple(formats),
                       j23_factor=j23, uframe=schema.integer(ou, "uframe", ow, 0, lo=0, hi=9),
                       utool=schema.integer(ou, "utool", ow, 1, lo=1, hi=10))
+
+
+def plan_job(job, progress: bool = False) -> JobResult:
+    """Plan a drilling job: ``job`` a :class:`JobProblem`, a job file, or a bundled job's name.
+
+    The engine is :func:`stiffpose.job.plan.plan_job` (scene, holes, home, limits, process); this is
+    the problem-level call, the same as ``stiffpose job``/``stiffpose solve`` without the files.
+
+    >>> import stiffpose as sp
+    >>> res = sp.plan_job("drill_job")                    # doctest: +SKIP  (about 10 s)
+    >>> res.status.value, round(res.plan.cycle_time, 2), res.plan.flips
+    ('optimal', 44.97, 1)
+    """
+    from stiffpose.problems import load_problem
+    p = job if isinstance(job, JobProblem) else load_problem(job)
+    if not isinstance(p, JobProblem):
+        raise InputError(f"{job}: kind = {p.KIND!r}; plan_job needs a job problem (kind = \"job\")")
+    return p.solve(progress=progress)
