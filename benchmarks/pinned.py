@@ -163,7 +163,53 @@ def consistency():
     return out
 
 
-GROUPS = {"drill_posture": drill_posture, "tilt_cone": tilt_cone, "placement": placement, "zones": zones,
+def drill_job():
+    """The README's main job (problems/drill_job.toml) and the job figures of docs/job.md."""
+    from stiffpose.job.plan import Process, plan_job
+    from stiffpose.job.timing import limits_of
+    res = sp.plan_job(data_root() / "problems/drill_job.toml")
+    jp = res.plan
+    d = np.array([h.deflection for h in jp.holes])
+    e0 = np.array([h.error_before for h in jp.holes])
+    e1 = np.array([h.error_after for h in jp.holes])
+    joint = sum(m[3] for m in jp.moves if m[0] == "joint")
+    proc = sp.load_problem(data_root() / "problems/drill_job.toml").process
+    lin = len(jp.holes) * (proc.standoff / proc.approach_speed + proc.depth / proc.feed_speed
+                           + (proc.standoff + proc.depth) / proc.retract_speed)
+    k = [h.hole.thrust / h.deflection * 1e-6 for h in jp.holes]
+    vias = " and ".join(f"{a} → {b}" for a, b, _, _ in jp.via_home)
+    doc, rd = "docs/job.md", "README.md"
+    out = {
+        "cycle": (jp.cycle_time, 1e-4, doc, f"**{jp.cycle_time:.2f} s** | {jp.baseline['cycle_time_s']:.2f} s"),
+        "cycle README": (jp.cycle_time, 1e-4, rd, f"{jp.cycle_time:.2f} s against {jp.baseline['cycle_time_s']:.2f} s"),
+        "baseline": (jp.baseline["cycle_time_s"], 1e-4, doc, f"{jp.baseline['cycle_time_s']:.2f} s"),
+        "joint moves": (joint, 1e-4, doc, f"{joint:.2f} s | {jp.baseline['cycle_time_s'] - lin:.2f} s"),
+        "flips": (jp.flips, None, doc, f"configuration changes | **{jp.flips}** | {jp.baseline['flips']}"),
+        "baseline flips": (jp.baseline["flips"], None, rd, "one\nconfiguration change against two"),
+        "worst and mean": (float(d.max()), 1e-6, doc, f"{d.max() * 1e6:.2f} µm / {d.mean() * 1e6:.2f} µm"),
+        "error range": (float(e0.min()), 1e-4, doc, f"{e0.min() * 1e6:.2f}–{e0.max() * 1e6:.2f} µm"),
+        "error README": (float(e0.max()), 0.02, rd, "15–60 µm"),
+        "compensated": (float(e1.max()), 0.02, doc, f"at most {e1.max() * 1e6:.3f} µm"),
+        "tool stiffness": (float(min(k)), 1e-2, doc, f"{min(k):.1f}–{max(k):.1f} N/µm"),
+        "vias": (vias, None, doc, vias),
+        "F1 last and back": (f"{jp.holes[-1].hole.name} {jp.holes[-1].branch}", None, doc, "visiting F1 last"),
+    }
+    # the nine plate holes of drill_posture.toml as a job
+    p = sp.load_problem(data_root() / "problems/drill_posture.toml")
+    holes = [h for h in p.holes if h.name.startswith("P")]
+    plate = plan_job(p.scenario, holes, np.zeros(6), limits_of(p.scenario.robot), Process())
+    out["plate"] = (plate.cycle_time, 1e-4, doc, f"{plate.cycle_time:.2f} s against {plate.baseline['cycle_time_s']:.2f} s")
+    out["plate flips"] = (f"{plate.flips} {plate.baseline['flips']}", None, doc, "no configuration change in either")
+    # benchmarks/job.py: the planner against brute force on five holes
+    import job as bench
+    b = bench.brute(sp.load_problem(data_root() / "problems/drill_job.toml"), 5)
+    out["brute force"] = (b["brute_force_s"], 1e-6, doc, f"optimum ({b['brute_force_s']:.3f} s")
+    out["planner = brute force"] = (b["planner_s"] - b["brute_force_s"], 0, doc, "the planner's cycle")
+    out["brute pattern"] = (b["pattern_order_optima_s"], 1e-6, doc, f"pattern order {b['pattern_order_optima_s']:.3f} s")
+    return out
+
+
+GROUPS = {"drill_job": drill_job, "drill_posture": drill_posture, "tilt_cone": tilt_cone, "placement": placement, "zones": zones,
           "free_axis_study": free_axis_study, "identification_study": identification_study,
           "consistency": consistency}
 
