@@ -173,9 +173,7 @@ def drill_job():
     e0 = np.array([h.error_before for h in jp.holes])
     e1 = np.array([h.error_after for h in jp.holes])
     joint = sum(m[3] for m in jp.moves if m[0] == "joint")
-    proc = sp.load_problem(data_root() / "problems/drill_job.toml").process
-    lin = len(jp.holes) * (proc.standoff / proc.approach_speed + proc.depth / proc.feed_speed
-                           + (proc.standoff + proc.depth) / proc.retract_speed)
+    lin = sum(m[3] for m in jp.moves if m[0] != "joint")
     k = [h.hole.thrust / h.deflection * 1e-6 for h in jp.holes]
     vias = " and ".join(f"{a} → {b}" for a, b, _, _ in jp.via_home)
     doc, rd = "docs/job.md", "README.md"

@@ -287,3 +287,32 @@ def test_path_check_agrees_with_exact_checks_at_every_sample():
             assert chk.samples == plain + 1
         outcomes.add(chk.ok)
     assert outcomes == {True, False}                          # the sample has both kinds of segment
+
+
+def test_a_hole_s_own_depth_sets_its_feed():
+    """depth from the hole (TOML or CSV column depth[mm]) overrides the process depth: the feed's end is
+    that far along the axis (oracle FK from the URDF) and takes depth / feed speed."""
+    from stiffpose.job.plan import Process, plan_job
+    from stiffpose.planning.holes import read_holes
+    from stiffpose.scenario import load_scenario
+    scene = load_scenario(CELL)
+    prob = sp.load_problem(ROOT / "problems/drill_posture.toml")
+    h = prob.holes[4]
+    deep = sp.Hole(h.point, h.axis, thrust=h.thrust, torque=h.torque, name="deep", depth=0.015, diameter=0.008)
+    jp = plan_job(scene, [deep], np.zeros(6), limits_of(scene.robot), Process(gamma_step_deg=90.0))
+    (hp,) = jp.holes
+    tip = oracle.tcp_pose(hp.bottom, tcp_xyz=(0, 0, 0.22))[:3, 3]
+    np.testing.assert_allclose(tip, h.point + 0.015 * h.axis, atol=1e-9)
+    feed = next(m for m in jp.moves if m[0] == "feed")
+    assert feed[3] == pytest.approx(0.015 / 0.005)
+    # 25 mm would push the chuck (modelled down to 20 mm above the drill tip) into the plate: refused, named
+    too_deep = sp.Hole(h.point, h.axis, thrust=h.thrust, name="deeper", depth=0.025)
+    with pytest.raises(sp.InfeasibleError, match="deeper: the feed collides: chuck and drill ↔ worktable"):
+        plan_job(scene, [too_deep], np.zeros(6), limits_of(scene.robot), Process(gamma_step_deg=90.0))
+    import tempfile, os
+    f = os.path.join(tempfile.mkdtemp(), "h.csv")
+    open(f, "w").write("name,x,y,z,nx,ny,nz,thrust,depth[mm],diameter[mm]\nA,0.9,0,0.55,0,0,-1,250,25,8\n")
+    (r,) = read_holes(f)
+    assert r.depth == pytest.approx(0.025) and r.diameter == pytest.approx(0.008)
+    with pytest.raises(sp.InputError, match="depth"):
+        sp.Hole(h.point, h.axis, depth=-0.01)

@@ -56,7 +56,7 @@ def test_closest_points_are_at_the_reported_distance(small_job):
 def test_report_figure_is_written(small_job, tmp_path):
     from stiffpose.output.job_figure import plot_job
     _, jp = small_job
-    p = plot_job(jp, tmp_path / "job.png", Process(), stiffness_note="stiffness: test")
+    p = plot_job(jp, tmp_path / "job.png", stiffness_note="stiffness: test")
     assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 20_000
 
 

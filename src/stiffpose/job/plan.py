@@ -45,6 +45,15 @@ class Process:
         if not 0 <= self.tolerance <= 1:
             raise InputError(f"process.tolerance: expected 0 … 1 (a fraction), got {self.tolerance!r}")
 
+    def depth_of(self, hole) -> float:
+        """The feed depth [m] of ``hole``: its own ``depth``, else the process's.
+
+        >>> from stiffpose.planning.hole import Hole
+        >>> Process().depth_of(Hole([0.9, 0, 0.5], [0, 0, -1], depth=0.025)), Process().depth_of(Hole([0.9, 0, 0.5]))
+        (0.025, 0.01)
+        """
+        return self.depth if hole.depth is None else hole.depth
+
 
 @dataclass(frozen=True, eq=False)
 class HolePlan:
@@ -94,7 +103,7 @@ def _standoffs(robot, cands: Candidates, hole, process: Process):
     T = robot.fk(cands.q)                                               # (K, 4, 4)
     Ts, Tb = T.copy(), T.copy()
     Ts[:, :3, 3] -= process.standoff * d
-    Tb[:, :3, 3] += process.depth * d
+    Tb[:, :3, 3] += process.depth_of(hole) * d
     up, down = linear_paths(robot, cands.q, Ts), linear_paths(robot, cands.q, Tb)
     keep = [k for k, (a, b) in enumerate(zip(up, down)) if a.ok and b.ok]
     if not keep:
@@ -106,19 +115,37 @@ def _standoffs(robot, cands: Candidates, hole, process: Process):
             [(up[k].q, down[k].q) for k in keep])
 
 
-def _process_moves(scene, name, up, down, process: Process):
+def linear_move_time(path, length, speed, velocity) -> float:
+    """Duration [s] of a linear move of ``length`` [m] along the joint ``path (m, n)`` at ``speed`` [m/s],
+    slowed where a joint would exceed its ``velocity (n,)`` [rad/s] (near a singularity).
+
+    >>> path = np.array([[0.0, 0.0], [0.1, 0.0], [0.2, 0.5]])         # 2 steps of 5 mm each
+    >>> linear_move_time(path, 0.01, 0.1, np.array([2.0, 2.0]))         # 0.5 rad in 5 mm: 5× slower
+    0.5
+    """
+    if length <= 0 or len(path) < 2:
+        return 0.0
+    step = length / (len(path) - 1)                                   # TCP travel per segment [m]
+    dq = np.abs(np.diff(path, axis=0)).max(axis=0) if len(path) > 1 else np.zeros(path.shape[1])
+    v = min(speed, float(np.min(step * velocity / np.maximum(dq, 1e-12))))
+    return length / v
+
+
+def _process_moves(scene, name, up, down, process: Process, hole, velocity):
     """The approach, feed and two retracts of one hole (``up``: the joint path surface → standoff,
-    ``down``: surface → bottom), each checked along its path."""
+    ``down``: surface → bottom), each checked along its path and timed at its process speed (slower if
+    a joint would exceed its ``velocity`` limit [rad/s])."""
     feed_scene = replace(scene, clearance=0.0)
+    depth = process.depth_of(hole)
     out = []
     for kind, path, sc, speed, L in (("approach", up[::-1], scene, process.approach_speed, process.standoff),
-                                     ("feed", down, feed_scene, process.feed_speed, process.depth),
-                                     ("retract", down[::-1], feed_scene, process.retract_speed, process.depth),
+                                     ("feed", down, feed_scene, process.feed_speed, depth),
+                                     ("retract", down[::-1], feed_scene, process.retract_speed, depth),
                                      ("retract", up, scene, process.retract_speed, process.standoff)):
         chk = check_path(sc, path)
         if not chk.ok:
             raise InfeasibleError(f"{name}: the {kind} collides: {chk.pair[0]} ↔ {chk.pair[1]}")
-        out.append((kind, f"{name} {kind}", path, L / speed))
+        out.append((kind, f"{name} {kind}", path, linear_move_time(path, L, speed, velocity)))
     return out
 
 
@@ -173,7 +200,7 @@ def plan_job(scene, holes, home, limits: MotionLimits, process: Process = Proces
                           np.stack([x, y]), move_time(limits, x, y)))
             reach[b] = reach.get(b, 0.0) + moves[-1][3]
         if b >= 0:
-            moves += _process_moves(scene, name_of(b), *lines[b][j], process)
+            moves += _process_moves(scene, name_of(b), *lines[b][j], process, holes[b], limits.velocity)
     lap("process motions")
     # compensation of every hole at once (surface and bottom), exact clearance reports
     order = seq.order
@@ -195,8 +222,7 @@ def plan_job(scene, holes, home, limits: MotionLimits, process: Process = Proces
     # baseline: each hole's own optimum, in pattern order, the same process moves
     base_q = [home] + [c.q[0] for c in stand] + [home]
     base_t = sum(move_time(limits, a, b) for a, b in zip(base_q[:-1], base_q[1:]))
-    base_t += len(holes) * (process.standoff / process.approach_speed + process.depth / process.feed_speed
-                            + (process.standoff + process.depth) / process.retract_speed)
+    base_t += sum(m[3] for m in moves if m[0] != "joint")          # the same approach, feed and retract moves
     br = [int(o.branch) for o in optima]
     return JobPlan(tuple(plans), tuple(moves), total, seq.flips,
                    {"cycle_time_s": base_t, "flips": int(sum(a != b for a, b in zip(br[:-1], br[1:])))}, tuple(via),

@@ -14,11 +14,9 @@ from stiffpose.output.plots import pyplot, save_figure
 MAX_BARS = 60
 
 
-def plot_job(plan, path, process, title: str = "", stiffness_note: str = "") -> Path:
-    """Write the report figure of ``plan`` (a :class:`~stiffpose.job.plan.JobPlan`) to ``path``.
-
-    ``process``: its :class:`~stiffpose.job.plan.Process` (the linear-move time, the same in both
-    cycles); ``stiffness_note``: where the joint stiffness comes from (printed under the figure)."""
+def plot_job(plan, path, title: str = "", stiffness_note: str = "") -> Path:
+    """Write the report figure of ``plan`` (a :class:`~stiffpose.job.plan.JobPlan`) to ``path`` (.png);
+    ``stiffness_note``: where the joint stiffness comes from (printed under the figure)."""
     from stiffpose.kinematics import BRANCH_NAMES
     plt = pyplot()
     H = plan.holes
@@ -58,8 +56,7 @@ def plot_job(plan, path, process, title: str = "", stiffness_note: str = "") -> 
     ax2.set_title("loaded TCP position error at the hole", fontsize=9)
     ax2.set_ylabel("µm (log)" if len(H) <= MAX_BARS else "holes")
     ax2.legend(fontsize=8, ncols=2)
-    lin = len(H) * (process.standoff / process.approach_speed + process.depth / process.feed_speed
-                    + (process.standoff + process.depth) / process.retract_speed)
+    lin = sum(m[3] for m in plan.moves if m[0] != "joint")         # approach, feed, retract (the same in both)
     rows = [("this job", plan.cycle_time, plan.flips),
             ("each hole's optimum,\npattern order", plan.baseline["cycle_time_s"], plan.baseline["flips"])]
     for k, (lab, total, flips) in enumerate(rows):

@@ -21,7 +21,8 @@ class Hole:
     point : (3,) [m] in world; axis : (3,) drilling direction (into the
     material; normalised) or None to let the planner choose; thrust [N] ≥ 0
     (default 250 N) and torque [N·m]: the load on the tool is
-    ``[−thrust·n, −torque·n]``; name : for reports.
+    ``[−thrust·n, −torque·n]``; name : for reports; depth [m] (the job's feed, else the process
+    depth) and diameter [m] (reported) — optional, > 0.
 
     >>> (Hole([0.8, 0.0, 0.56], [0, 0, -1], thrust=300.0).wrench([0, 0, -1.0]) + 0.0).tolist()
     [0.0, 0.0, 300.0, 0.0, 0.0, 0.0]
@@ -32,6 +33,8 @@ class Hole:
     thrust: float = 250.0
     torque: float = 0.0
     name: str = ""
+    depth: float | None = None
+    diameter: float | None = None
 
     def __post_init__(self):
         tag = f"hole {self.name!r}: " if self.name else "hole: "
@@ -58,6 +61,12 @@ class Hole:
         if self.thrust > MAX_LOAD or abs(self.torque) > MAX_LOAD:
             raise InputError(f"{tag}thrust/torque: expected at most {MAX_LOAD:g} N (N·m), got "
                              f"{self.thrust:g} N, {self.torque:g} N·m")
+        for k in ("depth", "diameter"):
+            v = getattr(self, k)
+            if v is not None:
+                if isinstance(v, bool) or not isinstance(v, (int, float, np.floating)) or not 0 < v <= MAX_REACH:
+                    raise InputError(f"{tag}{k}: expected a length > 0 m, got {v!r}")
+                object.__setattr__(self, k, float(v))
         if np.abs(p).max() > MAX_REACH:
             raise InputError(f"{tag}point: {p.tolist()} is more than {MAX_REACH:g} m from the origin; not a cell")
 
@@ -68,6 +77,6 @@ class Hole:
 
     def to_dict(self) -> dict:
         return {"name": self.name, "point": self.point, "axis": self.axis, "thrust_N": self.thrust,
-                "torque_Nm": self.torque}
+                "torque_Nm": self.torque, "depth_m": self.depth, "diameter_m": self.diameter}
 
 

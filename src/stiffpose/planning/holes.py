@@ -1,7 +1,7 @@
 """Hole lists: TOML tables in problem files and CSV files.
 
 CSV columns: ``x, y, z`` (required), ``nx, ny, nz`` (the axis; all three or
-none), ``thrust``, ``torque``, ``name`` (optional). Units SI, or a suffix in
+none), ``thrust``, ``torque``, ``name``, ``depth``, ``diameter`` (optional). Units SI, or a suffix in
 the header: ``x[mm]``, ``thrust[kN]``, ``torque[N*m]``.  A hole's thrust comes
 from its own row or table, else from the defaults given; with neither it is an
 error (the load decides the answer, so it is never guessed).
@@ -18,9 +18,10 @@ from stiffpose.io import schema
 from stiffpose.io.csvfile import number, read_table
 from stiffpose.planning.posture import Hole
 
-HOLE_KEYS = ("point", "axis", "thrust", "torque", "name")
+HOLE_KEYS = ("point", "axis", "thrust", "torque", "name", "depth", "diameter")
 CSV_COLUMNS = MappingProxyType({"name": None, "x": "length", "y": "length", "z": "length", "nx": None, "ny": None,
-                                "nz": None, "thrust": "force", "torque": "torque"})
+                                "nz": None, "thrust": "force", "torque": "torque", "depth": "length",
+                                "diameter": "length"})
 
 
 def _thrust(value, defaults: dict, where: str) -> float:
@@ -33,7 +34,8 @@ def _thrust(value, defaults: dict, where: str) -> float:
 
 def hole_from_table(t: dict, where: str, defaults: dict | None = None, lu: float = 1.0,
                     name: str = "") -> Hole:
-    """A :class:`Hole` from a TOML table ``{point, axis, thrust, torque, name}``.
+    """A :class:`Hole` from a TOML table ``{point, axis, thrust, torque, name, depth, diameter}`` (point,
+    depth and diameter in the length unit ``lu`` [m per unit]).
 
     >>> hole_from_table({"point": [0.8, 0, 0.5], "thrust": 300}, "p.toml: holes[0]").thrust
     300.0
@@ -44,8 +46,9 @@ def hole_from_table(t: dict, where: str, defaults: dict | None = None, lu: float
     thrust = schema.number(t, "thrust", where, None, nonneg=True)
     torque = schema.number(t, "torque", where, defaults.get("torque", 0.0))
     try:
+        extra = {k: schema.number(t, k, where, positive=True) * lu for k in ("depth", "diameter") if k in t}
         return Hole(schema.numbers(t, "point", where, 3) * lu, axis, thrust=_thrust(thrust, defaults, where),
-                    torque=torque, name=schema.string(t, "name", where, name))
+                    torque=torque, name=schema.string(t, "name", where, name), **extra)
     except InputError as exc:
         raise InputError(f"{where}: {exc}") from None
 
@@ -73,7 +76,8 @@ def read_holes(path, defaults: dict | None = None) -> list[Hole]:
             holes.append(Hole([vals["x"], vals["y"], vals["z"]], axis,
                               thrust=_thrust(vals.get("thrust"), defaults, f"row {i}"),
                               torque=vals.get("torque", defaults.get("torque", 0.0)),
-                              name=vals.get("name") or f"row {i}"))
+                              name=vals.get("name") or f"row {i}", depth=vals.get("depth"),
+                              diameter=vals.get("diameter")))
         except InputError as exc:
             raise InputError(f"{p}: {exc}" if str(exc).startswith("row ") else f"{p}: row {i}: {exc}") from None
     if not holes:

@@ -11,7 +11,7 @@ torque) and/or ``holes_csv``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -25,7 +25,6 @@ from stiffpose.io.tomlfile import resolve
 from stiffpose.job.plan import JobPlan, Process
 from stiffpose.job.plan import plan_job as plan_job_motions
 from stiffpose.job.timing import limits_of
-from stiffpose.planning.hole import Hole
 from stiffpose.planning.holes import hole_from_table, read_holes
 from stiffpose.problems.base import Problem, Result
 from stiffpose.problems.common import fmt, kv_table, scenario_of, stiffness_note
@@ -77,7 +76,8 @@ class JobResult(Result):
                 "baseline": jp.baseline,
                 "via": [{"from": a, "to": b, "points": n, "how": how} for a, b, n, how in jp.via_home],
                 "stages_s": jp.stages,
-                "holes": [{"name": h.hole.name, "reach_time_s": h.reach_time, "q": h.q, "q_command": h.q_command, "standoff_q": h.standoff,
+                "holes": [{"name": h.hole.name, "point_m": h.hole.point, "axis": h.hole.axis, "depth_m": h.hole.depth,
+                           "diameter_m": h.hole.diameter, "reach_time_s": h.reach_time, "q": h.q, "q_command": h.q_command, "standoff_q": h.standoff,
                            "bottom_q": h.bottom, "bottom_command": h.bottom_command, "branch": h.branch,
                            "deflection_m": h.deflection, "optimum_m": h.optimum,
                            "error_uncompensated_m": h.error_before, "error_compensated_m": h.error_after,
@@ -154,7 +154,7 @@ class JobResult(Result):
             out.append(job_view(pr.scenario, jp, Path(out_dir) / "job_view.html", title=f"{pr.name}: "
                                 f"{len(jp.holes)} holes, cycle {jp.cycle_time:.1f} s, {jp.flips} configuration "
                                 f"change(s)"))
-        out.append(plot_job(jp, Path(out_dir) / "job.png", pr.process,
+        out.append(plot_job(jp, Path(out_dir) / "job.png",
                             title=f"{pr.name}: {len(jp.holes)} holes, {pr.scenario.name}",
                             stiffness_note=self.notes[-1] if self.notes else ""))
         return out
@@ -237,8 +237,7 @@ def load(doc: dict, path) -> JobProblem:
         if h.axis is None:
             raise InputError(f"{where}: hole {h.name!r}: a job's holes need an axis (in the part frame)")
         try:
-            holes.append(Hole(T_part[:3, :3] @ h.point + T_part[:3, 3], T_part[:3, :3] @ h.axis, thrust=h.thrust,
-                              torque=h.torque, name=h.name))
+            holes.append(replace(h, point=T_part[:3, :3] @ h.point + T_part[:3, 3], axis=T_part[:3, :3] @ h.axis))
         except InputError as exc:
             raise InputError(f"{where}: [part] places {exc}") from None
     mw = f"{where}: motion"
