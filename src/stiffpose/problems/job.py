@@ -264,9 +264,11 @@ def plan_job(job, progress: bool = False) -> JobResult:
     the problem-level call, the same as ``stiffpose job``/``stiffpose solve`` without the files.
 
     >>> import stiffpose as sp
-    >>> res = sp.plan_job("drill_job")                    # doctest: +SKIP  (about 10 s)
-    >>> res.status.value, round(res.plan.cycle_time, 2), res.plan.flips
-    ('optimal', 44.97, 1)
+    >>> from dataclasses import replace
+    >>> job = sp.load_problem("drill_job")                # 12 holes, about 10 s; here its first two
+    >>> res = sp.plan_job(replace(job, holes=job.holes[:2]))
+    >>> res.status.value, [h.hole.name for h in res.plan.holes], res.plan.flips
+    ('optimal', ['A1', 'A2'], 0)
     """
     from stiffpose.problems import load_problem
     p = job if isinstance(job, JobProblem) else load_problem(job)
