@@ -21,6 +21,7 @@ def test_posture_json(plan):
                       "baselines_m", "gain_vs_fixed_gamma", "gain_vs_coarse_20deg", "refined", "refine_status"}
     assert d["hole"] == {"name": "H", "point": plan.hole.point, "axis": plan.hole.axis, "thrust_N": 250.0,
                          "torque_Nm": 3.0}
+    assert sp.Hole([0.9, 0, 0.5], depth=0.02, diameter=0.008).to_dict()["depth_m"] == 0.02   # only when given
     assert d["objective_m"] == plan.objective and d["clearance_m"] == plan.clearance
     assert d["closest_pair"] == {"body": plan.closest[0], "obstacle": plan.closest[1]}
     assert d["gamma_deg"] == pytest.approx(np.rad2deg(plan.gamma))

@@ -76,7 +76,9 @@ class Hole:
         return np.concatenate([-self.thrust * d, -self.torque * d], axis=-1)
 
     def to_dict(self) -> dict:
-        return {"name": self.name, "point": self.point, "axis": self.axis, "thrust_N": self.thrust,
-                "torque_Nm": self.torque, "depth_m": self.depth, "diameter_m": self.diameter}
+        d = {"name": self.name, "point": self.point, "axis": self.axis, "thrust_N": self.thrust,
+             "torque_Nm": self.torque}
+        d.update({f"{k}_m": getattr(self, k) for k in ("depth", "diameter") if getattr(self, k) is not None})
+        return d
 
 
