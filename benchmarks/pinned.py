@@ -207,7 +207,27 @@ def drill_job():
     return out
 
 
-GROUPS = {"drill_job": drill_job, "drill_posture": drill_posture, "tilt_cone": tilt_cone, "placement": placement, "zones": zones,
+def robust_study():
+    """docs/posture.md: nominal-optimal vs robust-optimal postures on the dissertation's grid."""
+    from posture import robust_study as study
+    s = study()
+    g = lambda a, b: float(np.median(1 - a / b))                      # noqa: E731
+    doc = "docs/posture.md"
+    nn, ns = g(s["nom_nom"], s["thesis_nom"]), g(s["nom_worst"], s["thesis_worst"])
+    rn, rs = g(s["rob_nom"], s["thesis_nom"]), g(s["rob_worst"], s["thesis_worst"])
+    worse = int((s["rob_worst"] > s["nom_worst"] * (1 + 1e-9)).sum())
+    cost = float(np.median(s["rob_nom"] / s["nom_nom"]) - 1)
+    return {
+        "nominal-optimal gains": (nn, 1e-3, doc, f"| the nominal load (`norm`) | {_pct0(nn)} | {_pct0(ns)} |"),
+        "nominal-optimal under set": (ns, 1e-3, doc, f"{_pct0(ns)} |"),
+        "robust-optimal gains": (rn, 1e-3, doc, f"| the set (`worst_case`, ρ = 0.1) | {_pct0(rn)} | {_pct0(rs)} |"),
+        "robust-optimal under set": (rs, 1e-3, doc, f"{_pct0(rs)} |"),
+        "robust never worse": (worse, 0, doc, f"({worse} of 125 points"),
+        "robust nominal cost": (cost, 1e-2, doc, f"a median {_pct0(cost)} more deflection"),
+    }
+
+
+GROUPS = {"drill_job": drill_job, "robust_study": robust_study, "drill_posture": drill_posture, "tilt_cone": tilt_cone, "placement": placement, "zones": zones,
           "free_axis_study": free_axis_study, "identification_study": identification_study,
           "consistency": consistency}
 

@@ -270,3 +270,27 @@ def main():
 
 if __name__ == "__main__":
     main()
+
+
+def robust_study(rho: float = 0.1, F: float = 60.0):
+    """On the dissertation's 125-point grid (free axis, thrust F along it): the nominal-optimal and the
+    robust-optimal posture (worst case over a lateral force ≤ ρF ⟂ the axis), each measured nominally
+    and under the set, against the dissertation's non-dexterous posture.  Returns arrays per point."""
+    from stiffpose.analysis.objectives import predicted_objective
+    from stiffpose.scenario import thesis_scene
+    robot = sp.load_robot("fanuc_m10ia")
+    scene = thesis_scene(robot)
+    out = {k: [] for k in ("thesis_nom", "thesis_worst", "nom_nom", "nom_worst", "rob_nom", "rob_worst")}
+    for p, q0 in zip(sp.thesis_grid(), sp.thesis_postures(robot)):
+        d0 = robot.fk(q0)[:3, 2]
+        set0 = sp.Hole(p, d0, thrust=F, lateral=rho)
+        out["thesis_nom"].append(float(predicted_objective(robot, q0, d0, set0.wrench(d0), "norm")[0]))
+        out["thesis_worst"].append(float(predicted_objective(robot, q0, d0, set0.wrench(d0), "worst_case", set0)[0]))
+        for key, hole, obj in (("nom", sp.Hole(p, None, thrust=F), "norm"),
+                               ("rob", sp.Hole(p, None, thrust=F, lateral=rho), "worst_case")):
+            r = sp.plan_posture(scene, hole, objective=obj, baselines=False)
+            h = sp.Hole(p, r.axis, thrust=F, lateral=rho)
+            out[f"{key}_nom"].append(float(predicted_objective(robot, r.q, r.axis, h.wrench(r.axis), "norm")[0]))
+            out[f"{key}_worst"].append(float(predicted_objective(robot, r.q, r.axis, h.wrench(r.axis),
+                                                                 "worst_case", h)[0]))
+    return {k: np.array(v) for k, v in out.items()}

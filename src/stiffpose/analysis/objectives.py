@@ -7,7 +7,7 @@ import numpy as np
 
 from stiffpose.errors import InputError
 
-OBJECTIVES = ("norm", "lateral", "worst_case")
+OBJECTIVES = ("norm", "lateral", "worst_case", "expected")
 
 
 def on_axis_tool(robot) -> bool:
@@ -25,35 +25,53 @@ def tool_wrench(R, wrench_tool) -> np.ndarray:
     return np.concatenate([R @ w[:3], R @ w[3:]], axis=-1)
 
 
-def deflection_objective(dt, d, wrench_world, C=None, objective: str = "norm") -> np.ndarray:
-    """Scalar deflection measure [m] (docs/method.md §8).
+def deflection_objective(dt, d, wrench_world, C=None, objective: str = "norm", hole=None) -> np.ndarray:
+    """Scalar deflection measure [m] (docs/method.md §8, §11).
 
-    ``norm`` ‖δp‖; ``lateral`` the part of δp perpendicular to the tool axis
-    ``d``; ``worst_case`` ‖F‖ · σ_max of the translational compliance ``C``.
+    ``norm`` ‖δp‖; ``lateral`` the part of δp perpendicular to the tool axis ``d``; ``worst_case``
+    the largest ‖δp‖ over ``hole``'s load set (:mod:`~stiffpose.analysis.loads`), or, with no set,
+    ‖F‖ · σ_max of the translational compliance ``C`` (every force direction); ``expected`` the
+    root mean square of ‖δp‖ over the load set (‖δp‖ of the nominal load without one).
     """
     dp = dt[..., :3]
-    if objective == "norm":
+    kind = getattr(hole, "load_set", None)
+    if objective == "norm" or (objective == "expected" and kind is None):
         return np.linalg.norm(dp, axis=-1)
     if objective == "lateral":
         return np.linalg.norm(dp - np.sum(dp * d, axis=-1, keepdims=True) * d, axis=-1)
-    if objective == "worst_case":
+    if objective in ("worst_case", "expected"):
         if C is None:
-            raise InputError("worst_case objective needs the compliance")
+            raise InputError(f"{objective} objective needs the compliance")
+        from stiffpose.analysis import loads
+        if kind == "polytope":
+            worst, rms = loads.polytope(C[..., :3, :], hole.loads)
+            return worst if objective == "worst_case" else rms
+        if kind == "disc":
+            a, B = loads.disc_terms(C[..., :3, :], wrench_world, d, hole.lateral * hole.thrust)
+            return loads.disc_worst(a, B) if objective == "worst_case" else loads.disc_rms(a, B)
         s = np.linalg.eigvalsh(0.5 * (C[..., :3, :3] + np.swapaxes(C[..., :3, :3], -1, -2)))[..., -1]
         return np.linalg.norm(wrench_world[..., :3], axis=-1) * s
     raise InputError(f"objective: expected one of {', '.join(OBJECTIVES)}, got {objective!r}")
 
 
-def predicted_objective(robot, q, d, w, objective: str = "norm"):
+def predicted_objective(robot, q, d, w, objective: str = "norm", hole=None):
     """Objective [m] and deflection twist of postures under their loads, batched.
 
     ``q (..., n)``, tool axes ``d (..., 3)``, wrenches ``w (..., 6)`` in world →
-    ``(objective (...), dt (..., 6))`` with ``dt = J K⁻¹ Jᵀ w``.
+    ``(objective (...), dt (..., 6))`` with ``dt = J K⁻¹ Jᵀ w``; ``hole`` gives the load set of the
+    ``worst_case`` and ``expected`` objectives.
+
+    >>> import stiffpose as sp
+    >>> r, q = sp.load_robot("fanuc_m10ia"), np.array([0.1, 0.3, -0.2, 0.0, -1.1, 0.4])
+    >>> d = r.fk(q)[:3, 2]
+    >>> h = sp.Hole(r.fk(q)[:3, 3], d, thrust=250.0, lateral=0.1)
+    >>> [round(float(predicted_objective(r, q, d, h.wrench(d), o, h)[0]) * 1e6, 3) for o in ("norm", "worst_case")]
+    [42.041, 43.947]
     """
     J = robot.jacobian(q)
     C = (J / robot.require_stiffness()) @ np.swapaxes(J, -1, -2)
     dt = np.einsum("...ab,...b->...a", C, w)
-    return deflection_objective(dt, d, w, C, objective), dt
+    return deflection_objective(dt, d, w, C, objective, hole), dt
 
 
 def gamma_samples(robot, wrench, n_gamma):

@@ -36,8 +36,10 @@ def posture(hole: Optional[str] = typer.Option(None, help="Hole point x,y,z in w
                                                           "omit to let the planner choose."),
             thrust: float = typer.Option(250.0, help="Thrust [N]."),
             torque: float = typer.Option(0.0, help="Drilling torque [N·m]."),
-            objective: str = typer.Option("norm", help="norm | lateral | worst_case"),
+            objective: str = typer.Option("norm", help="norm | lateral | worst_case | expected"),
             tilt: float = typer.Option(0.0, help="Tilt tolerance cone around --axis [deg]."),
+            lateral: float = typer.Option(0.0, help="Lateral force bound, a fraction of the thrust in any "
+                                                    "direction ⟂ the axis (the load set of worst_case / expected)."),
             json: bool = JSON, out_dir_: Optional[str] = OUT):
     """Plan the least-deflection drilling posture for one hole or a hole list."""
     from stiffpose.io.paths import data_root
@@ -54,10 +56,11 @@ def posture(hole: Optional[str] = typer.Option(None, help="Hole point x,y,z in w
     sc = load_scenario(scenario or data_root() / "scenarios/cells/m10ia_drilling_cell.toml")
     ax = parse_vec(axis, 3, "--axis") if axis else None
     if holes is not None:
-        hl = read_holes(holes, {"thrust": thrust, "torque": torque, **({"axis": ax} if ax is not None else {})})
+        hl = read_holes(holes, {"thrust": thrust, "torque": torque, "lateral": lateral,
+                                **({"axis": ax} if ax is not None else {})})
         name = f"{sc.name}: postures for {holes}"
     else:
-        hl = [Hole(parse_vec(hole, 3, "--hole"), ax, thrust=thrust, torque=torque, name="hole")]
+        hl = [Hole(parse_vec(hole, 3, "--hole"), ax, thrust=thrust, torque=torque, name="hole", lateral=lateral)]
         name = f"{sc.name}: posture for {hl[0].point.tolist()}"
     prob = PostureProblem(Path(holes or "posture"), name, scenario=sc, holes=tuple(hl), objective=objective,
                           tilt_deg=tilt)

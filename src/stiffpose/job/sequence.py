@@ -51,7 +51,8 @@ def hole_candidates(scene, hole, optimum, tolerance: float = 0.0, gamma_step_deg
         q, br = q[keep], br[keep]
     if len(q):
         obj, _ = predicted_objective(r, q, np.broadcast_to(d, q.shape[:-1] + (3,)),
-                                     hole.wrench(np.broadcast_to(d, q.shape[:-1] + (3,))), optimum.objective_name)
+                                     hole.wrench(np.broadcast_to(d, q.shape[:-1] + (3,))), optimum.objective_name,
+                                     hole)
         keep = obj <= optimum.objective * (1.0 + tolerance) * (1.0 + REL_EPS)
         q, br, obj = q[keep], br[keep], obj[keep]
     cs = scene.collision()

@@ -22,7 +22,10 @@ class Hole:
     material; normalised) or None to let the planner choose; thrust [N] ≥ 0
     (default 250 N) and torque [N·m]: the load on the tool is
     ``[−thrust·n, −torque·n]``; name : for reports; depth [m] (the job's feed, else the process
-    depth) and diameter [m] (reported) — optional, > 0.
+    depth) and diameter [m] (reported) — optional, > 0.  The load *set* (docs/method.md §11, used by
+    the ``worst_case`` and ``expected`` objectives): ``lateral`` — a lateral force of up to
+    ``lateral · thrust`` in any direction perpendicular to the axis (a fraction, 0 … 1) — or ``loads``
+    ``(m, 6)`` [N, N·m, world axes], the vertices of a polytope of wrenches (cutting-force vertices).
 
     >>> (Hole([0.8, 0.0, 0.56], [0, 0, -1], thrust=300.0).wrench([0, 0, -1.0]) + 0.0).tolist()
     [0.0, 0.0, 300.0, 0.0, 0.0, 0.0]
@@ -35,6 +38,8 @@ class Hole:
     name: str = ""
     depth: float | None = None
     diameter: float | None = None
+    lateral: float = 0.0
+    loads: np.ndarray | None = None
 
     def __post_init__(self):
         tag = f"hole {self.name!r}: " if self.name else "hole: "
@@ -67,6 +72,21 @@ class Hole:
                 if isinstance(v, bool) or not isinstance(v, (int, float, np.floating)) or not 0 < v <= MAX_REACH:
                     raise InputError(f"{tag}{k}: expected a length > 0 m, got {v!r}")
                 object.__setattr__(self, k, float(v))
+        if isinstance(self.lateral, bool) or not isinstance(self.lateral, (int, float, np.floating)) \
+                or not 0 <= self.lateral <= 1:
+            raise InputError(f"{tag}lateral: expected a fraction of the thrust, 0 … 1, got {self.lateral!r}")
+        object.__setattr__(self, "lateral", float(self.lateral))
+        if self.loads is not None:
+            L = check_array(self.loads, tag + "loads")
+            if L.ndim != 2 or L.shape[1] != 6 or len(L) < 1:
+                raise InputError(f"{tag}loads: expected a list of wrenches [fx, fy, fz, mx, my, mz], got shape {L.shape}")
+            if np.abs(L).max() > MAX_LOAD:
+                raise InputError(f"{tag}loads: expected at most {MAX_LOAD:g} N (N·m)")
+            if self.lateral:
+                raise InputError(f"{tag}: give lateral or loads, not both")
+            L = L.copy()
+            L.setflags(write=False)
+            object.__setattr__(self, "loads", L)
         if np.abs(p).max() > MAX_REACH:
             raise InputError(f"{tag}point: {p.tolist()} is more than {MAX_REACH:g} m from the origin; not a cell")
 
@@ -79,6 +99,15 @@ class Hole:
         d = {"name": self.name, "point": self.point, "axis": self.axis, "thrust_N": self.thrust,
              "torque_Nm": self.torque}
         d.update({f"{k}_m": getattr(self, k) for k in ("depth", "diameter") if getattr(self, k) is not None})
+        if self.lateral:
+            d["lateral"] = self.lateral
+        if self.loads is not None:
+            d["loads"] = {"wrenches": self.loads, "units": "N, N·m, world axes"}
         return d
+
+    @property
+    def load_set(self) -> str | None:
+        """"disc" (a lateral force bound), "polytope" (listed wrenches) or None (the nominal load only)."""
+        return "polytope" if self.loads is not None else ("disc" if self.lateral > 0 else None)
 
 

@@ -1,7 +1,8 @@
 """Hole lists: TOML tables in problem files and CSV files.
 
 CSV columns: ``x, y, z`` (required), ``nx, ny, nz`` (the axis; all three or
-none), ``thrust``, ``torque``, ``name``, ``depth``, ``diameter`` (optional). Units SI, or a suffix in
+none), ``thrust``, ``torque``, ``name``, ``depth``, ``diameter``, ``lateral`` (a fraction of the thrust;
+optional). Units SI, or a suffix in
 the header: ``x[mm]``, ``thrust[kN]``, ``torque[N*m]``.  A hole's thrust comes
 from its own row or table, else from the defaults given; with neither it is an
 error (the load decides the answer, so it is never guessed).
@@ -18,10 +19,10 @@ from stiffpose.io import schema
 from stiffpose.io.csvfile import number, read_table
 from stiffpose.planning.posture import Hole
 
-HOLE_KEYS = ("point", "axis", "thrust", "torque", "name", "depth", "diameter")
+HOLE_KEYS = ("point", "axis", "thrust", "torque", "name", "depth", "diameter", "lateral", "loads")
 CSV_COLUMNS = MappingProxyType({"name": None, "x": "length", "y": "length", "z": "length", "nx": None, "ny": None,
                                 "nz": None, "thrust": "force", "torque": "torque", "depth": "length",
-                                "diameter": "length"})
+                                "diameter": "length", "lateral": None})
 
 
 def _thrust(value, defaults: dict, where: str) -> float:
@@ -47,6 +48,15 @@ def hole_from_table(t: dict, where: str, defaults: dict | None = None, lu: float
     torque = schema.number(t, "torque", where, defaults.get("torque", 0.0))
     try:
         extra = {k: schema.number(t, k, where, positive=True) * lu for k in ("depth", "diameter") if k in t}
+        if "lateral" in t:
+            extra["lateral"] = schema.number(t, "lateral", where, lo=0.0, hi=1.0)
+        elif "lateral" in defaults:
+            extra["lateral"] = defaults["lateral"]
+        if "loads" in t:
+            L = t["loads"]
+            if not isinstance(L, list) or not L:
+                raise InputError(f"{where}.loads: expected a list of wrenches [fx, fy, fz, mx, my, mz] (N, N·m, world)")
+            extra["loads"] = np.stack([schema.numbers({"w": w}, "w", f"{where}.loads[{i}]", 6) for i, w in enumerate(L)])
         return Hole(schema.numbers(t, "point", where, 3) * lu, axis, thrust=_thrust(thrust, defaults, where),
                     torque=torque, name=schema.string(t, "name", where, name), **extra)
     except InputError as exc:
@@ -77,7 +87,7 @@ def read_holes(path, defaults: dict | None = None) -> list[Hole]:
                               thrust=_thrust(vals.get("thrust"), defaults, f"row {i}"),
                               torque=vals.get("torque", defaults.get("torque", 0.0)),
                               name=vals.get("name") or f"row {i}", depth=vals.get("depth"),
-                              diameter=vals.get("diameter")))
+                              diameter=vals.get("diameter"), lateral=vals.get("lateral", defaults.get("lateral", 0.0))))
         except InputError as exc:
             raise InputError(f"{p}: {exc}" if str(exc).startswith("row ") else f"{p}: row {i}: {exc}") from None
     if not holes:

@@ -135,7 +135,11 @@ def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0
     ----------
     scene : Scenario
     hole : Hole
-    objective : "norm" (‖δp‖), "lateral" (δp ⟂ axis) or "worst_case" (F · σ_max of C_tt)
+    objective : "norm" (‖δp‖), "lateral" (δp ⟂ axis), "worst_case" (the largest ‖δp‖ over the hole's
+        load set — ``Hole(lateral=…)`` or ``Hole(loads=…)`` — or F · σ_max of C_tt without one) or
+        "expected" (the RMS of ‖δp‖ over the load set); IPOPT refines a lateral disc's objectives
+        through the exact expected square (the exact worst case decides what is kept); polytope
+        sets are not refined (the best verified sample is the answer)
     tilt_deg : tolerance cone around the hole axis [deg]
     gamma_step_deg : γ step of the clearance search [deg]
     refine : run the CasADi/IPOPT refinement where it can change the objective
@@ -233,14 +237,18 @@ def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0
     obj, di, s, q, g = best
     refined, rstatus = False, ""
     can_improve = (tilt > 0) or hole.axis is None or not on_axis
-    if refine and can_improve:
+    robust = objective in ("worst_case", "expected") and hole.load_set is not None
+    # the NLP's objective: a disc's expected (exact) or worst case (its smooth stand-in, the expected
+    # square; the exact worst case decides), nominal ones as they are; polytopes are not refined
+    nlp_objective = ("expected_disc" if robust else "norm" if objective == "expected" else objective)
+    if refine and can_improve and not (robust and hole.load_set == "polytope"):
         from stiffpose.planning.refine import refine as ipopt
         axis_t = n_ref if hole.axis is not None else np.zeros(3)
         ct = cos_tilt if hole.axis is not None else -1.0
         starts = [(obj, di, s, q)] + [st for st in refine_seeds(sr, best_free_at, REFINE_STARTS) if st[1:3] != (di, s)]
         for o0, d0, s0, q0 in starts[:REFINE_STARTS]:
-            qr, st = ipopt(robot, q0, hole.point, axis_t, ct, hole.thrust, hole.torque, objective,
-                           scene.singularity)
+            qr, st = ipopt(robot, q0, hole.point, axis_t, ct, hole.thrust, hole.torque, nlp_objective,
+                           scene.singularity, hole.lateral)
             if qr is None:
                 rstatus = rstatus or st
                 continue
@@ -249,18 +257,28 @@ def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0
             if chk is None or _branch_of(robot, qr) != int(sr.branch[d0, 0, s0]):
                 continue
             d_r = chk[0][:3, 2]
-            o_r = float(predicted_objective(robot, qr, d_r, hole.wrench(d_r), objective)[0])
+            o_r = float(predicted_objective(robot, qr, d_r, hole.wrench(d_r), objective, hole)[0])
             if o_r < obj * (1 - 1e-9):
                 q, obj, di, s, refined, rstatus = qr, o_r, d0, s0, True, st
+    br = None
+    if robust and refine:
+        # the nominal optimum is a candidate too: a robust posture must never be worse under the set
+        # than the posture planned for the nominal load alone
+        nom = plan_posture(scene, replace(hole, lateral=0.0, loads=None), "norm", tilt_deg, gamma_step_deg,
+                           refine, direction_step_deg, baselines=False)
+        if nom.status.answered:
+            o_n = float(predicted_objective(robot, nom.q, nom.axis, hole.wrench(nom.axis), objective, hole)[0])
+            if o_n < obj * (1 - 1e-9):
+                q, obj, br, refined, rstatus = nom.q, o_n, nom.branch, nom.refined, nom.refine_status
     chk = _verify(scene, hole, q, n_ref if hole.axis is not None else None, cos_tilt)
     if chk is None:  # pragma: no cover - the exact filters above make this unreachable
         return PostureResult(Status.INFEASIBLE, "the best candidate failed exact verification", hole, objective,
                              baselines=baselines, tilt_deg=float(tilt_deg), candidates=n_cand)
     T, rep, (w_, s_, e_) = chk
     d = T[:3, 2]
-    obj, dt = predicted_objective(robot, q, d, hole.wrench(d), objective)
+    obj, dt = predicted_objective(robot, q, d, hole.wrench(d), objective, hole)
     obj = float(obj)
-    br = int(sr.branch[di, 0, s])
+    br = int(sr.branch[di, 0, s]) if br is None else br
     return PostureResult(
         *_verified_status(robot), hole, objective, q=q, objective=obj, deflection=dt, clearance=rep.clearance,
         closest=tuple(rep.closest),

@@ -53,8 +53,8 @@ def _build(robot, objective: str):
     thread (an ``nlpsol`` is not safe to call from two threads at once)."""
     import casadi as ca
     q = ca.SX.sym("q", robot.n)
-    par = ca.SX.sym("par", 3 + 3 + 1 + 2)           # p, n, cos_tilt, F, M
-    p_t, n, ct, F, M = par[0:3], par[3:6], par[6], par[7], par[8]
+    par = ca.SX.sym("par", 3 + 3 + 1 + 2 + 1)       # p, n, cos_tilt, F, M, lateral fraction ρ
+    p_t, n, ct, F, M, rho = par[0:3], par[3:6], par[6], par[7], par[8], par[9]
     p, d, J, ps = _chain_expr(robot, q)
     k = robot.require_stiffness()
     w = ca.vertcat(-F * d, -M * d)
@@ -65,6 +65,13 @@ def _build(robot, objective: str):
         f = ca.sumsqr(dp)
     elif objective == "lateral":
         f = ca.sumsqr(dp - ca.dot(dp, d) * d)
+    elif objective == "expected_disc":
+        # E‖δp‖² over a lateral force of magnitude ρF with a uniform direction ⟂ d (docs/method.md §11):
+        # ‖δp_0‖² + ½ (ρF)² tr(C_ff P C_ffᵀ), P = I − d dᵀ; also the smooth stand-in for the disc's worst case
+        Jt = J[:3, :]
+        Cff = (Jt / ca.repmat(ca.DM(k).T, 3, 1)) @ Jt.T
+        P = ca.DM.eye(3) - d @ d.T
+        f = ca.sumsqr(dp) + 0.5 * (rho * F) ** 2 * ca.trace(Cff @ P @ Cff.T)
     else:  # worst_case: F² · λ_max(C_tt) has no smooth closed form; use the Frobenius norm² as
         # a smooth upper bound for the refinement (the verified answer reports the true value)
         Jt = J[:3, :]
@@ -84,8 +91,9 @@ def _build(robot, objective: str):
     return ca.nlpsol("posture", "ipopt", nlp, opts)
 
 
-def refine(robot, q0, point, axis, cos_tilt, thrust, torque, objective, limits):
-    """IPOPT from ``q0``; returns ``(q, status)`` (q None if the solver did not succeed)."""
+def refine(robot, q0, point, axis, cos_tilt, thrust, torque, objective, limits, lateral: float = 0.0):
+    """IPOPT from ``q0``; returns ``(q, status)`` (q None if the solver did not succeed).  ``objective``
+    "norm", "lateral", "worst_case" or "expected_disc" (with the lateral fraction ``lateral``)."""
     solver = _build(robot, objective)
     lo, hi = robot.lower.copy(), robot.upper.copy()
     s5 = np.sin(np.deg2rad(limits.wrist_deg))
@@ -95,7 +103,7 @@ def refine(robot, q0, point, axis, cos_tilt, thrust, torque, objective, limits):
     lo[4] = max(lo[4], k * np.pi)
     hi[4] = min(hi[4], (k + 1) * np.pi)
     ce = np.cos(np.deg2rad(limits.elbow_deg))
-    par = np.concatenate([point, axis, [cos_tilt, thrust, torque]])
+    par = np.concatenate([point, axis, [cos_tilt, thrust, torque, lateral]])
     eps = 1e-9        # IPOPT may violate inequalities by ~1e-11: aim strictly inside them
     lbg = np.concatenate([np.zeros(3), [eps], [limits.shoulder_m ** 2 + eps], [-ce + eps], [s5 ** 2 + eps]])
     ubg = np.concatenate([np.zeros(3), [np.inf], [np.inf], [ce - eps], [np.inf]])

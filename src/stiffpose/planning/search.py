@@ -67,7 +67,7 @@ class Search:
         if feas.any():
             d_all = np.broadcast_to(dirs[:, None, None, :], (D, G, S, 3))[feas]
             self.obj[feas] = predicted_objective(self.robot, self.q[feas], d_all, self.hole.wrench(d_all),
-                                                 objective)[0]
+                                                 objective, self.hole)[0]
         self._memo: dict = {}
 
     def _arm_bounds(self, d: int, s: int):

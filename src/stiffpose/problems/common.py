@@ -31,14 +31,17 @@ def scenario_of(doc: dict, path: Path):
 
 
 def hole_defaults(doc: dict, where: str) -> dict:
-    """``[defaults]``: thrust [N], torque [N·m], axis for holes that do not give their own."""
-    d = schema.fields(schema.table(doc, "defaults", where), f"{where}: defaults", (), ("thrust", "torque", "axis"))
+    """``[defaults]``: thrust [N], torque [N·m], axis, lateral (fraction) for holes that do not give their own."""
+    d = schema.fields(schema.table(doc, "defaults", where), f"{where}: defaults", (),
+                      ("thrust", "torque", "axis", "lateral"))
     out = {}
     for k in ("thrust", "torque"):
         if k in d:
             out[k] = schema.number(d, k, f"{where}: defaults", nonneg=True)
     if "axis" in d:
         out["axis"] = schema.numbers(d, "axis", f"{where}: defaults", 3)
+    if "lateral" in d:
+        out["lateral"] = schema.number(d, "lateral", f"{where}: defaults", lo=0.0, hi=1.0)
     return out
 
 

@@ -1,6 +1,6 @@
 """``kind = "posture"``: the least-deflection drilling posture of each listed hole.
 
-Keys: ``scenario`` (cell file), ``objective`` (norm | lateral | worst_case),
+Keys: ``scenario`` (cell file), ``objective`` (norm | lateral | worst_case | expected),
 ``tilt_deg`` (tolerance cone), ``length_unit`` (of hole points), ``[defaults]``
 (thrust, torque, axis for holes that do not give them), ``[[holes]]`` and/or
 ``holes_csv``.
@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 from rich.table import Table
 
+from stiffpose.analysis.objectives import OBJECTIVES          # norm, lateral, worst_case, expected
 from stiffpose.errors import InputError
 from stiffpose.io import schema
 from stiffpose.io.tomlfile import resolve
@@ -25,7 +26,6 @@ from stiffpose.status import worst
 
 KIND = "posture"
 KEYS = ("scenario", "objective", "tilt_deg", "length_unit", "defaults", "holes", "holes_csv")
-OBJECTIVES = ("norm", "lateral", "worst_case")
 
 
 def posture_table(results, title: str) -> Table:

@@ -1,0 +1,96 @@
+"""Load sets and the robust objectives against independent truths: the worst and RMS deflection over
+a lateral-force disc by brute force over the rim (sp.deflection, nothing from the loads module), over
+a polytope by random points of its hull, and the robust planner against the nominal one."""
+
+import numpy as np
+import pytest
+
+import stiffpose as sp
+from stiffpose.analysis.objectives import predicted_objective
+
+R = sp.load_robot("fanuc_m10ia")
+QS = np.array([[0.1, 0.3, -0.2, 0.0, -1.1, 0.4], [-0.6, 0.5, -0.4, 0.3, -0.9, 1.0], [1.2, -0.2, 0.3, -1.0, 0.7, 2.0]])
+
+
+def _rim(q, d, F, M, rho, n=20000):
+    """‖δp‖ at n lateral-force directions ⟂ d of magnitude ρF, with the thrust and torque along d."""
+    e1 = np.cross(d, [0.3, 0.4, 0.5])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(d, e1)
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    f = -F * d + rho * F * (np.cos(t)[:, None] * e1 + np.sin(t)[:, None] * e2)
+    w = np.hstack([f, np.broadcast_to(-M * d, (n, 3))])
+    return np.linalg.norm(sp.deflection(R, np.broadcast_to(q, (n, 6)), w)[:, :3], axis=1)
+
+
+@pytest.mark.parametrize("q", QS)
+@pytest.mark.parametrize("rho", [0.05, 0.3, 1.0])
+def test_disc_worst_and_rms_equal_brute_force(q, rho):
+    d = R.fk(q)[:3, 2]
+    h = sp.Hole(R.fk(q)[:3, 3], d, thrust=250.0, torque=3.0, lateral=rho)
+    rim = _rim(q, d, 250.0, 3.0, rho)
+    worst = float(predicted_objective(R, q, d, h.wrench(d), "worst_case", h)[0])
+    rms = float(predicted_objective(R, q, d, h.wrench(d), "expected", h)[0])
+    assert worst == pytest.approx(rim.max(), rel=1e-7)          # the brute force's sampling error is < 1e-7
+    assert rms == pytest.approx(np.sqrt(np.mean(rim ** 2)), rel=1e-9)
+    inside = _rim(q, d, 250.0, 3.0, rho * 0.5, n=500)                 # interior forces never exceed the rim max
+    assert inside.max() <= worst * (1 + 1e-12)
+
+
+def test_polytope_worst_is_at_a_vertex_and_bounds_the_hull():
+    g = np.random.default_rng(0)
+    V = np.hstack([g.normal(0, 100, (5, 3)), g.normal(0, 2, (5, 3))])
+    q = QS[1]
+    d = R.fk(q)[:3, 2]
+    h = sp.Hole(R.fk(q)[:3, 3], d, thrust=250.0, loads=V)
+    worst = float(predicted_objective(R, q, d, h.wrench(d), "worst_case", h)[0])
+    rms = float(predicted_objective(R, q, d, h.wrench(d), "expected", h)[0])
+    at_v = np.linalg.norm(sp.deflection(R, np.broadcast_to(q, (5, 6)), V)[:, :3], axis=1)
+    assert worst == pytest.approx(at_v.max(), rel=1e-12) and rms == pytest.approx(np.sqrt(np.mean(at_v ** 2)))
+    lam = g.dirichlet(np.ones(5), 4000)                                 # random points of the hull
+    inside = np.linalg.norm(sp.deflection(R, np.broadcast_to(q, (4000, 6)), lam @ V)[:, :3], axis=1)
+    assert inside.max() <= worst * (1 + 1e-12)
+
+
+def test_without_a_set_worst_case_stays_sigma_max_and_expected_is_norm():
+    q = QS[0]
+    d = R.fk(q)[:3, 2]
+    h = sp.Hole(R.fk(q)[:3, 3], d, thrust=250.0)
+    C = sp.compliance(R, q)[:3, :3]
+    assert float(predicted_objective(R, q, d, h.wrench(d), "worst_case", h)[0]) == \
+        pytest.approx(250.0 * np.linalg.eigvalsh(0.5 * (C + C.T))[-1], rel=1e-12)
+    assert float(predicted_objective(R, q, d, h.wrench(d), "expected", h)[0]) == \
+        pytest.approx(float(predicted_objective(R, q, d, h.wrench(d), "norm", h)[0]), rel=1e-15)
+
+
+def test_robust_free_axis_posture_beats_the_nominal_one_under_the_lateral_set():
+    """On a free-axis hole of the dissertation's grid, the posture planned for the lateral set has a
+    smaller worst-case deflection (brute force over the rim, at both postures) than the nominal
+    optimum, and costs some nominal deflection."""
+    from stiffpose.scenario import thesis_scene
+    scene = thesis_scene(R)
+    p = sp.thesis_grid()[122]
+    nom = sp.plan_posture(scene, sp.Hole(p, None, thrust=60.0), baselines=False)
+    rob = sp.plan_posture(scene, sp.Hole(p, None, thrust=60.0, lateral=0.1), objective="worst_case",
+                          baselines=False)
+    assert nom.status.answered and rob.status.answered
+    w_nom = _rim(nom.q, nom.axis, 60.0, 0.0, 0.1).max()
+    w_rob = _rim(rob.q, rob.axis, 60.0, 0.0, 0.1).max()
+    assert rob.objective == pytest.approx(w_rob, rel=1e-6)
+    assert w_rob < 0.9 * w_nom
+    assert np.linalg.norm(sp.deflection(R, rob.q, np.r_[-60.0 * rob.axis, 0, 0, 0])[:3]) > nom.objective
+
+
+def test_load_set_inputs_are_checked():
+    with pytest.raises(sp.InputError, match="lateral"):
+        sp.Hole([0.9, 0, 0.5], [0, 0, -1], lateral=1.5)
+    with pytest.raises(sp.InputError, match="loads"):
+        sp.Hole([0.9, 0, 0.5], [0, 0, -1], loads=[[1, 2, 3]])
+    with pytest.raises(sp.InputError, match="not both"):
+        sp.Hole([0.9, 0, 0.5], [0, 0, -1], lateral=0.1, loads=[[0, 0, 100, 0, 0, 0]])
+    from stiffpose.planning.holes import hole_from_table
+    h = hole_from_table({"point": [0.9, 0, 0.5], "axis": [0, 0, -1], "thrust": 200, "loads": [[0, 0, 200, 0, 0, 1],
+                         [20, 0, 200, 0, 0, 1]]}, "p.toml: holes[0]")
+    assert h.load_set == "polytope" and h.loads.shape == (2, 6)
+    with pytest.raises(sp.InputError, match="did you mean 'lateral'"):
+        hole_from_table({"point": [0.9, 0, 0.5], "latreal": 0.1, "thrust": 1}, "p.toml: holes[0]")
