@@ -227,7 +227,29 @@ def robust_study():
     }
 
 
-GROUPS = {"drill_job": drill_job, "robust_study": robust_study, "drill_posture": drill_posture, "tilt_cone": tilt_cone, "placement": placement, "zones": zones,
+def deflection_interval_study():
+    """docs/identification.md: coverage of the deflection interval over 200 simulated identifications."""
+    robot = sp.load_robot("fanuc_m10ia")
+    q = np.array([0.1, 0.3, -0.2, 0.0, -1.1, 0.4])
+    w = np.array([0.0, 0.0, 250.0, 0.0, 0.0, 3.0])
+    true = float(np.linalg.norm(sp.deflection(robot, q, w)[:3]))
+    doc = "docs/identification.md"
+    out = {"true deflection": (true, 1e-6, doc, f"true ‖δp‖ {true * 1e6:.2f} µm")}
+    for method in ("wls", "bounded"):
+        hits, widths = 0, []
+        for i in range(200):
+            meas = sp.simulate_measurements(robot, sp.thesis_postures(robot), [100, -80, -300, 5, -4, 3],
+                                            noise="tracker", rng=100 + i)
+            lo, hi = sp.deflection_interval(sp.identify(meas, robot, method=method), q, w)
+            hits += lo <= true <= hi
+            widths.append((hi - lo) / true)
+        cov, wid = hits / 200, float(np.median(widths))
+        out[f"{method} coverage"] = (cov, 0, doc, f"| {method} | {100 * cov:.1f} % | {100 * wid:.1f} % |")
+        out[f"{method} width"] = (wid, 1e-3, doc, f"{100 * wid:.1f} % |")
+    return out
+
+
+GROUPS = {"drill_job": drill_job, "robust_study": robust_study, "deflection_interval": deflection_interval_study, "drill_posture": drill_posture, "tilt_cone": tilt_cone, "placement": placement, "zones": zones,
           "free_axis_study": free_axis_study, "identification_study": identification_study,
           "consistency": consistency}
 

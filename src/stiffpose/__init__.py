@@ -15,6 +15,7 @@ from stiffpose.analysis.stiffness import Equilibrium, complementary_stiffness, c
 from stiffpose import identification
 from stiffpose.identification import (Measurements, design_experiment, identify, read_measurements,
                              simulate_measurements, thesis_grid, thesis_postures, write_measurements)
+from stiffpose.identification.uncertainty import deflection_interval
 from stiffpose.analysis.zone import ZoneResult, dexterous_zone, thesis_zone
 from stiffpose.analysis.workspace import CapabilityMap, WorkspaceCloud, capability_map, workspace_cloud
 from stiffpose.scenario import Scenario, load_scenario
@@ -38,5 +39,5 @@ __all__ = [
     "CapabilityMap", "WorkspaceCloud", "capability_map", "workspace_cloud",
     "Scenario", "load_scenario", "Hole", "PostureResult", "plan_posture", "plan_postures", "read_holes",
     "PlacementProblem", "PlacementResult", "load_problem", "place_worktable",
-    "Problem", "Result", "Status", "solve", "JobProblem", "JobResult", "plan_job",
+    "Problem", "Result", "Status", "solve", "deflection_interval", "JobProblem", "JobResult", "plan_job",
 ]

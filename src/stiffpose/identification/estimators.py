@@ -27,7 +27,8 @@ from stiffpose.errors import InputError
 from stiffpose.status import Status
 from stiffpose.identification.io import Measurements
 from stiffpose.identification.model import observation_matrix
-from stiffpose.identification.solvers import QP_SOLVERS, RANK_RCOND, gcv_lambda, solve_bounded_ls, svd_covariance
+from stiffpose.identification.solvers import (QP_SOLVERS, RANK_RCOND, full_covariance, gcv_lambda, solve_bounded_ls,
+                                             svd_covariance)
 
 METHODS = ("mp", "wls", "bounded", "ridge")
 #: σ assumed when measurements carry none: 0.1 mm and 1 mrad
@@ -50,7 +51,11 @@ class IdentificationResult:
     the translational residuals [m]; method, solver, status ("optimal",
     "ill-posed" when a joint is unidentifiable, "fallback" when the second
     solver answered); lam : the ridge λ (None otherwise); notes : messages;
-    rank : numerical rank of the scaled B̃ (relative tolerance :data:`RANK_RCOND`).
+    rank : numerical rank of the scaled B̃ (relative tolerance :data:`RANK_RCOND`);
+    covariance : (n, n) of the estimated *compliances* x = 1/k [(rad/(N·m))²] — the same model as the
+    intervals (delta method: Var(k_j) ≈ k_j⁴ Var(x_j)); joints held at the prior (bounded, ridge) have
+    0 there (no data speak about them), joints the data cannot see inf; robot : the model identified
+    (for :func:`~stiffpose.identification.uncertainty.deflection_interval`).
 
     A joint the data cannot see (its unit vector has a share of the null
     space of B̃, e.g. J6 when every force passes through the J6 axis and no
@@ -71,13 +76,17 @@ class IdentificationResult:
     lam: float | None = None
     notes: tuple = field(default=())
     rank: int = -1
+    covariance: np.ndarray | None = None
+    robot: object = None
 
     def to_dict(self) -> dict:
         return {"method": self.method, "solver": self.solver, "status": self.status.value,
                 "stiffness": self.stiffness, "ci": self.ci, "identifiable": self.identifiable,
                 "condition_number": self.condition_number, "residual_rms": self.residual_rms,
                 "residual_rms_m": self.residual_rms_m, "lambda": self.lam, "rank": self.rank,
-                "notes": list(self.notes)}
+                "notes": list(self.notes),
+                "covariance_compliance": self.covariance, "units": {"stiffness": "N·m/rad", "ci": "N·m/rad",
+                                                                    "covariance_compliance": "(rad/(N·m))^2"}}
 
 
 def _weights(meas: Measurements) -> tuple[np.ndarray, bool]:
@@ -235,6 +244,8 @@ def identify(meas: Measurements, robot, method: str = "bounded", prior=None,
 
     solver, status_extra, lam_used = "", None, None
     zvar = np.full(n, np.inf)
+    # filled below over the joints the estimate uses; bounded / ridge hold the others at the prior (0)
+    zcov = np.diag(np.where(held & (method in ("bounded", "ridge")), 0.0, np.inf))
     if method == "mp":
         # the dissertation's estimator on the raw, unweighted B, with a relative rank tolerance
         x = np.linalg.pinv(B, rcond=RANK_RCOND) @ c
@@ -244,13 +255,17 @@ def identify(meas: Measurements, robot, method: str = "bounded", prior=None,
         with np.errstate(invalid="ignore"):
             zvar = np.nan_to_num(svd_covariance(B)[0] * (np.inf if dof <= 0 else float(rr @ rr) / dof) / xp ** 2,
                                  nan=np.inf)
+            zcov = full_covariance(B) * (np.inf if dof <= 0 else float(rr @ rr) / dof) / np.outer(xp, xp)
     elif method == "wls":
         z, zvar, solver = z_ls, info_var, "numpy-lstsq"
+        if free.size:
+            zcov[np.ix_(free, free)] = full_covariance(Bt[:, free]) * s2
     elif method == "bounded":
         z, solver, nts = solve_bounded_ls(Bt, ct, 0.0, lo_v, hi_v)
         notes += nts
         if ident.size:
             zvar[ident] = svd_covariance(Bt[:, ident])[0] * s2
+            zcov[np.ix_(ident, ident)] = full_covariance(Bt[:, ident]) * s2
     else:  # ridge toward the prior over the identifiable joints, λ by GCV
         y = ct - Bt @ np.ones(n)
         lam_used = (gcv_lambda(Bt[:, ident], y) if ident.size else np.inf) if lam is None else float(lam)
@@ -258,6 +273,7 @@ def identify(meas: Measurements, robot, method: str = "bounded", prior=None,
         notes += nts
         if ident.size:
             zvar[ident] = svd_covariance(Bt[:, ident], lam=min(lam_used, 1e12))[0] * s2
+            zcov[np.ix_(ident, ident)] = full_covariance(Bt[:, ident], lam=min(lam_used, 1e12)) * s2
     if method in ("bounded", "ridge") and solver != QP_SOLVERS[0].lower():
         status_extra = Status.FALLBACK          # the preferred solver failed; notes say how
     x = z * xp
@@ -285,5 +301,7 @@ def identify(meas: Measurements, robot, method: str = "bounded", prior=None,
             robot.joint_names[j] for j in np.flatnonzero(~identifiable)))
     cond = svd_covariance(Bt)[1]
     status = status_extra or (Status.OPTIMAL if identifiable.all() else Status.ILL_POSED)
+    cov = zcov * np.outer(xp, xp)
+    cov.setflags(write=False)
     return IdentificationResult(k, ci, identifiable, cond, res_rms, res_m, method, solver, status,
-                                lam_used, tuple(notes), rank=rank)
+                                lam_used, tuple(notes), rank=rank, covariance=cov, robot=robot)

@@ -28,6 +28,23 @@ def svd_covariance(B: np.ndarray, lam: float = 0.0, rcond: float = RANK_RCOND):
     return var, cond
 
 
+def full_covariance(B: np.ndarray, lam: float = 0.0, rcond: float = RANK_RCOND) -> np.ndarray:
+    """``(BᵀB + λI)⁻¹`` (n, n), inf on the diagonal and NaN off it along directions B cannot see; its
+    diagonal is :func:`svd_covariance`'s."""
+    U, s, Vt = np.linalg.svd(B, full_matrices=False)
+    d = s * s + lam
+    tiny = d <= (rcond * s.max(initial=0.0)) ** 2 if lam == 0.0 else np.zeros_like(d, dtype=bool)
+    V = Vt.T
+    ok = ~tiny
+    S = (V[:, ok] / d[ok]) @ V[:, ok].T
+    if tiny.any():
+        blind = (V[:, tiny] ** 2).sum(axis=1) > 1e-24
+        S[blind, :] = np.nan
+        S[:, blind] = np.nan
+        S[blind, blind] = np.inf
+    return S
+
+
 def gcv_lambda(Bt: np.ndarray, y: np.ndarray, grid=None) -> float:
     """λ minimising the generalised cross-validation score of the ridge toward the prior."""
     grid = np.logspace(-10, 10, 201) if grid is None else grid
