@@ -22,6 +22,8 @@ its worst-case compliance F·σ_max against the dissertation's posture.
 from __future__ import annotations
 
 import argparse
+import functools
+import os
 import statistics
 import time
 from pathlib import Path
@@ -272,25 +274,40 @@ if __name__ == "__main__":
     main()
 
 
-def robust_study(rho: float = 0.1, F: float = 60.0):
-    """On the dissertation's 125-point grid (free axis, thrust F along it): the nominal-optimal and the
-    robust-optimal posture (worst case over a lateral force ≤ ρF ⟂ the axis), each measured nominally
-    and under the set, against the dissertation's non-dexterous posture.  Returns arrays per point."""
-    from stiffpose.analysis.objectives import predicted_objective
+@functools.lru_cache(maxsize=1)
+def _study_scene():
     from stiffpose.scenario import thesis_scene
     robot = sp.load_robot("fanuc_m10ia")
-    scene = thesis_scene(robot)
-    out = {k: [] for k in ("thesis_nom", "thesis_worst", "nom_nom", "nom_worst", "rob_nom", "rob_worst")}
-    for p, q0 in zip(sp.thesis_grid(), sp.thesis_postures(robot)):
-        d0 = robot.fk(q0)[:3, 2]
-        set0 = sp.Hole(p, d0, thrust=F, lateral=rho)
-        out["thesis_nom"].append(float(predicted_objective(robot, q0, d0, set0.wrench(d0), "norm")[0]))
-        out["thesis_worst"].append(float(predicted_objective(robot, q0, d0, set0.wrench(d0), "worst_case", set0)[0]))
-        for key, hole, obj in (("nom", sp.Hole(p, None, thrust=F), "norm"),
-                               ("rob", sp.Hole(p, None, thrust=F, lateral=rho), "worst_case")):
-            r = sp.plan_posture(scene, hole, objective=obj, baselines=False)
-            h = sp.Hole(p, r.axis, thrust=F, lateral=rho)
-            out[f"{key}_nom"].append(float(predicted_objective(robot, r.q, r.axis, h.wrench(r.axis), "norm")[0]))
-            out[f"{key}_worst"].append(float(predicted_objective(robot, r.q, r.axis, h.wrench(r.axis),
-                                                                 "worst_case", h)[0]))
-    return {k: np.array(v) for k, v in out.items()}
+    return robot, thesis_scene(robot)
+
+
+def _robust_point(args):
+    """One grid point of :func:`robust_study` (module level: it runs in worker processes)."""
+    from stiffpose.analysis.objectives import predicted_objective
+    p, q0, rho, F = args
+    robot, scene = _study_scene()
+    d0 = robot.fk(q0)[:3, 2]
+    set0 = sp.Hole(p, d0, thrust=F, lateral=rho)
+    row = {"thesis_nom": float(predicted_objective(robot, q0, d0, set0.wrench(d0), "norm")[0]),
+           "thesis_worst": float(predicted_objective(robot, q0, d0, set0.wrench(d0), "worst_case", set0)[0])}
+    for key, hole, obj in (("nom", sp.Hole(p, None, thrust=F), "norm"),
+                           ("rob", sp.Hole(p, None, thrust=F, lateral=rho), "worst_case")):
+        r = sp.plan_posture(scene, hole, objective=obj, baselines=False)
+        h = sp.Hole(p, r.axis, thrust=F, lateral=rho)
+        row[f"{key}_nom"] = float(predicted_objective(robot, r.q, r.axis, h.wrench(r.axis), "norm")[0])
+        row[f"{key}_worst"] = float(predicted_objective(robot, r.q, r.axis, h.wrench(r.axis), "worst_case", h)[0])
+    return row
+
+
+def robust_study(rho: float = 0.1, F: float = 60.0, workers: int | None = None):
+    """On the dissertation's 125-point grid (free axis, thrust F along it): the nominal-optimal and the
+    robust-optimal posture (worst case over a lateral force ≤ ρF ⟂ the axis), each measured nominally
+    and under the set, against the dissertation's non-dexterous posture.  Returns arrays per point.
+    Points are planned in ``workers`` processes (default all cores; answers do not depend on it)."""
+    from concurrent.futures import ProcessPoolExecutor
+    from stiffpose.pools import pool_context
+    robot = sp.load_robot("fanuc_m10ia")
+    args = [(p, q0, rho, F) for p, q0 in zip(sp.thesis_grid(), sp.thesis_postures(robot))]
+    with ProcessPoolExecutor(workers or os.cpu_count(), mp_context=pool_context()) as ex:
+        rows = list(ex.map(_robust_point, args, chunksize=8))
+    return {k: np.array([r[k] for r in rows]) for k in rows[0]}
