@@ -21,7 +21,7 @@ are plain picklable tuples).
 from __future__ import annotations
 
 import os
-from concurrent.futures import Executor, ProcessPoolExecutor
+from concurrent.futures import Executor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -32,7 +32,7 @@ from stiffpose.errors import InputError
 from stiffpose.frames import rot_z, transform
 from stiffpose.scenario import Geometry, Scenario
 from stiffpose.planning.posture import Hole, plan_posture
-from stiffpose.pools import pool_context
+from stiffpose.pools import process_pool
 
 
 @dataclass(frozen=True, eq=False)
@@ -205,8 +205,7 @@ def place_worktable(problem: PlacementProblem, executor: Executor | None = None,
     if workers is not None and (not isinstance(workers, int) or workers < 1):
         raise InputError(f"workers: expected a positive integer, got {workers!r}")
     own = executor is None and (workers is None or workers > 1)
-    ex = ProcessPoolExecutor(max_workers=workers or os.cpu_count() or 1, mp_context=pool_context()) if own \
-        else executor
+    ex = process_pool(workers or os.cpu_count() or 1) if own else executor
     lo = np.array([problem.x[0], problem.y[0], problem.yaw[0]])
     hi = np.array([problem.x[1], problem.y[1], problem.yaw[1]])
     span = hi - lo
@@ -264,6 +263,11 @@ def place_worktable(problem: PlacementProblem, executor: Executor | None = None,
             if np.isfinite(vals.flat[i]) and vals.flat[i] < best_obj:
                 best_obj = float(vals.flat[i])
                 best_pose = np.array(grid[i], float)
+    except BaseException:                      # interrupted (Ctrl-C) or failed: do not wait for queued work
+        if own:
+            ex.shutdown(wait=False, cancel_futures=True)
+            own = False
+        raise
     finally:
         if own:
             ex.shutdown()
