@@ -64,6 +64,8 @@ class CollisionScene:
         self._place = np.stack([(r.meshes[b.mesh_index].T_body_mesh if b.mesh_index >= 0 else T_tool0)
                                 @ b.T_local for b in self.bodies]) if self.bodies else np.zeros((0, 4, 4))
         self._prepare_bounds()
+        self._sweep = self._sweep_bound()
+        self._sweep.setflags(write=False)
 
     # ------------------------------------------------------------------ poses
     def body_poses(self, q) -> np.ndarray:
@@ -73,12 +75,16 @@ class CollisionScene:
         return F[..., self._frame_of, :, :] @ self._place
 
     def sweep_radii(self) -> np.ndarray:
-        """``ρ (n,)`` [m]: no point of any moving body is farther than ρ_j from joint j's axis, in any
-        posture.  So a joint-space segment of Δq moves no point more than ``Σ_j |Δq_j| ρ_j``.
+        """``ρ (n,)`` [m] (read-only, computed once with the scene): no point of any moving body is
+        farther than ρ_j from joint j's axis, in any posture.  So a joint-space segment of Δq moves no
+        point more than ``Σ_j |Δq_j| ρ_j``.
 
         Bound: a body moved by joint b has its frame origin on axis b, within Σ_{i=j}^{b−1} ‖t(F_i)‖ of
         axis j's origin (the chain's rigid offsets), and its covering spheres within r_b of that origin.
         """
+        return self._sweep
+
+    def _sweep_bound(self) -> np.ndarray:
         F = self.robot.chain.F
         step = np.linalg.norm(F[:, :3, 3], axis=1)                       # (n,) offset after each joint
         n = self.robot.n
@@ -238,26 +244,6 @@ class CollisionScene:
             if kind == "hull" and d >= threshold and d > 0:
                 return d
         return d
-
-    def first_collision(self, Q) -> int:
-        """Index of the first posture of ``Q (m, n)`` that is not :meth:`feasible`, or −1: one batched FK and
-        sphere pass for all, the narrow phase only where a bound is below the threshold.
-
-        >>> import stiffpose as sp
-        >>> cell = sp.load_scenario(sp.robot.data_root() / "scenarios/cells/m10ia_drilling_cell.toml")
-        >>> cell.collision().first_collision(np.array([[0, 0, 0, 0, 0, 0], [0, 1.5, 0, 0, 0, 0.0]]))
-        1
-        """
-        Q = np.asarray(Q, float).reshape(-1, self.robot.n)
-        if not len(Q):
-            return -1
-        lo, ls = self.lower_bounds(Q)
-        P = self.body_poses(Q)
-        sure = (lo >= self.clearance).all(axis=1) & (lo > 0).all(axis=1) & (ls > 0).all(axis=1)
-        for i in np.flatnonzero(~sure):
-            if not self.feasible(Q[i], (lo[i], ls[i]), poses=P[i]):
-                return int(i)
-        return -1
 
     def report(self, q) -> ClearanceReport:
         """Exact clearance and self-distance of posture ``q (6,)``.

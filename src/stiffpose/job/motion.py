@@ -60,9 +60,9 @@ def check_path(scene, Q, rho=None) -> MoveCheck:
     measured at an earlier sample minus the largest travel since (conservative advancement: a pair at
     distance d stays above ``d − travel`` for an obstacle, ``d − 2·travel`` between two moving bodies),
     or by the exact meshes at that sample."""
-    S, step = densify(scene, Q, rho)
     cs = scene.collision()
     rho = cs.sweep_radii() if rho is None else rho
+    S, step = densify(scene, Q, rho)
     lo, ls = cs.lower_bounds(S)
     travel = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(S, axis=0)) @ rho)])
     poses = None
