@@ -16,7 +16,6 @@ from stiffpose.frames import rot_z, transform
 from stiffpose.job.ladder import shortest_path
 from stiffpose.job.order import budget, tsp_order
 from stiffpose.job.timing import MotionLimits, move_times
-from stiffpose.planning.posture import plan_posture
 from stiffpose.planning.search import tool_frames
 
 #: relative slack on "within the tolerance of the optimum" (round-off of two evaluations)
@@ -207,15 +206,3 @@ def sequence(cands: list[Candidates], home, limits: MotionLimits, max_rounds: in
     br = [int(cands[h].branch[choice[h]]) for h in order]
     flips = int(sum(a != b for a, b in zip(br[:-1], br[1:])))
     return Sequence(order, choice, q, mt, float(mt.sum()), flips, rounds)
-
-
-def plan_sequence(scene, holes, home, limits: MotionLimits, tolerance: float = 0.0, objective: str = "norm",
-                  gamma_step_deg: float = 30.0):
-    """Per-hole optima (:func:`~stiffpose.planning.posture.plan_posture`), their candidates, and the
-    :func:`sequence`; an infeasible hole makes the job infeasible, naming it."""
-    optima = [plan_posture(scene, h, objective=objective, baselines=False) for h in holes]
-    bad = [f"{h.name or i}: {o.reason}" for i, (h, o) in enumerate(zip(holes, optima)) if not o.status.answered]
-    if bad:
-        raise InfeasibleError("no feasible posture for " + "; ".join(bad))
-    cands = [hole_candidates(scene, h, o, tolerance, gamma_step_deg) for h, o in zip(holes, optima)]
-    return sequence(cands, home, limits), cands
