@@ -45,6 +45,20 @@ def hole_defaults(doc: dict, where: str) -> dict:
     return out
 
 
+def holes_of(doc: dict, path: Path, defaults: dict, lu: float = 1.0) -> list:
+    """A problem's holes: its ``[[holes]]`` tables (points in ``lu`` [m per unit]) and/or the rows of
+    ``holes_csv`` (relative to the file); none at all is an error."""
+    from stiffpose.planning.holes import hole_from_table, read_holes
+    where = str(path)
+    holes = [hole_from_table(t, f"{where}: holes[{i}]", defaults, lu, name=f"hole {i + 1}")
+             for i, t in enumerate(schema.tables(doc, "holes", where))]
+    if "holes_csv" in doc:
+        holes += read_holes(resolve(path, schema.string(doc, "holes_csv", where), f"{where}: holes_csv"), defaults)
+    if not holes:
+        raise InputError(f"{where}: no holes: give [[holes]] tables or holes_csv = \"file.csv\"")
+    return holes
+
+
 def kv_table(title: str, rows, justify: str = "right") -> Table:
     """A two-column quantity / value table."""
     t = Table(title=title)

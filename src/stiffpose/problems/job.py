@@ -21,13 +21,11 @@ from stiffpose.errors import InputError
 from stiffpose.frames import xyz_rpy_to_transform
 from stiffpose.io import schema
 from stiffpose.io.files import write_atomic
-from stiffpose.io.tomlfile import resolve
 from stiffpose.job.plan import JobPlan, Process
 from stiffpose.job.plan import plan_job as plan_job_motions
 from stiffpose.job.timing import limits_of
-from stiffpose.planning.holes import hole_from_table, read_holes
 from stiffpose.problems.base import Problem, Result
-from stiffpose.problems.common import fmt, kv_table, scenario_of, stiffness_note
+from stiffpose.problems.common import fmt, holes_of, kv_table, scenario_of, stiffness_note
 from stiffpose.problems.posture import OBJECTIVES
 from stiffpose.status import Status
 
@@ -226,12 +224,7 @@ def load(doc: dict, path) -> JobProblem:
     defaults = {"thrust": schema.number(pr, "thrust", prw, nonneg=True),
                 "torque": schema.number(pr, "torque", prw, 0.0)}
     proc = Process(**{k: schema.number(pr, k, prw, getattr(Process, k)) for k in PROCESS_KEYS[2:]})
-    local = [hole_from_table(t, f"{where}: holes[{i}]", defaults, lu, name=f"hole {i + 1}")
-             for i, t in enumerate(schema.tables(doc, "holes", where))]
-    if "holes_csv" in doc:
-        local += read_holes(resolve(path, schema.string(doc, "holes_csv", where), f"{where}: holes_csv"), defaults)
-    if not local:
-        raise InputError(f"{where}: no holes: give [[holes]] tables or holes_csv = \"file.csv\"")
+    local = holes_of(doc, path, defaults, lu)
     holes = []
     for h in local:
         if h.axis is None:

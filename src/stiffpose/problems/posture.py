@@ -15,13 +15,10 @@ import numpy as np
 from rich.table import Table
 
 from stiffpose.analysis.objectives import OBJECTIVES          # norm, lateral, worst_case, expected
-from stiffpose.errors import InputError
 from stiffpose.io import schema
-from stiffpose.io.tomlfile import resolve
-from stiffpose.planning.holes import hole_from_table, read_holes
 from stiffpose.planning.posture import plan_postures
 from stiffpose.problems.base import Problem, Result
-from stiffpose.problems.common import fmt, gain_note, hole_defaults, scenario_of, stiffness_note
+from stiffpose.problems.common import fmt, gain_note, hole_defaults, holes_of, scenario_of, stiffness_note
 from stiffpose.status import worst
 
 KIND = "posture"
@@ -114,12 +111,7 @@ def load(doc: dict, path) -> PostureProblem:
     scene = scenario_of(doc, path)
     lu = schema.unit(doc, "length_unit", where, "length", "m")
     defaults = hole_defaults(doc, where)
-    holes = [hole_from_table(t, f"{where}: holes[{i}]", defaults, lu, name=f"hole {i + 1}")
-             for i, t in enumerate(schema.tables(doc, "holes", where))]
-    if "holes_csv" in doc:
-        holes += read_holes(resolve(path, schema.string(doc, "holes_csv", where), f"{where}: holes_csv"), defaults)
-    if not holes:
-        raise InputError(f"{where}: no holes: give [[holes]] tables or holes_csv = \"file.csv\"")
+    holes = holes_of(doc, path, defaults, lu)
     return PostureProblem(path, path.stem, scenario=scene, holes=tuple(holes),
                           objective=schema.string(doc, "objective", where, "norm", OBJECTIVES),
                           tilt_deg=schema.number(doc, "tilt_deg", where, 0.0, lo=0.0, hi=90.0))
