@@ -97,8 +97,8 @@ class JobPlan:
 
 
 def _standoffs(robot, cands: Candidates, hole, process: Process):
-    """Standoff and bottom postures of each candidate (linear moves in its branch), and those moves' joint
-    paths (surface → standoff, surface → bottom); drops candidates whose linear moves fail."""
+    """Standoff postures of each candidate and its linear moves' joint paths ``(up, down)`` (surface →
+    standoff, surface → bottom, in its branch); drops candidates whose linear moves fail."""
     d = np.asarray(cands.optimum.axis, float)
     T = robot.fk(cands.q)                                               # (K, 4, 4)
     Ts, Tb = T.copy(), T.copy()
@@ -111,8 +111,7 @@ def _standoffs(robot, cands: Candidates, hole, process: Process):
                               f"({up[0].reason or down[0].reason})")
     idx = np.array(keep)
     return (Candidates(np.array([up[k].q[-1] for k in keep]), cands.objective[idx], cands.branch[idx],
-                       cands.optimum), cands.q[idx], np.array([down[k].q[-1] for k in keep]),
-            [(up[k].q, down[k].q) for k in keep])
+                       cands.optimum), [(up[k].q, down[k].q) for k in keep])
 
 
 def linear_move_time(path, length, speed, velocity) -> float:
@@ -126,16 +125,16 @@ def linear_move_time(path, length, speed, velocity) -> float:
     if length <= 0 or len(path) < 2:
         return 0.0
     step = length / (len(path) - 1)                                   # TCP travel per segment [m]
-    dq = np.abs(np.diff(path, axis=0)).max(axis=0) if len(path) > 1 else np.zeros(path.shape[1])
+    dq = np.abs(np.diff(path, axis=0)).max(axis=0)
     v = min(speed, float(np.min(step * velocity / np.maximum(dq, 1e-12))))
     return length / v
 
 
-def _process_moves(scene, name, up, down, process: Process, hole, velocity):
+def _process_moves(scene, feed_scene, name, up, down, process: Process, hole, velocity):
     """The approach, feed and two retracts of one hole (``up``: the joint path surface → standoff,
-    ``down``: surface → bottom), each checked along its path and timed at its process speed (slower if
-    a joint would exceed its ``velocity`` limit [rad/s])."""
-    feed_scene = replace(scene, clearance=0.0)
+    ``down``: surface → bottom), each checked along its path (``feed_scene``: the cell with clearance 0,
+    for the moves inside the part) and timed at its process speed (slower if a joint would exceed its
+    ``velocity`` limit [rad/s])."""
     depth = process.depth_of(hole)
     out = []
     for kind, path, sc, speed, L in (("approach", up[::-1], scene, process.approach_speed, process.standoff),
@@ -172,20 +171,18 @@ def plan_job(scene, holes, home, limits: MotionLimits, process: Process = Proces
     if bad:
         raise InfeasibleError("no feasible posture for " + "; ".join(bad))
     lap("postures")
-    stand, surf, bott, lines = [], [], [], []
+    stand, lines = [], []                      # per hole: standoff candidates, their (up, down) joint paths
     for i, (h, o) in enumerate(zip(holes, optima)):
         say("candidates and their linear moves", i, len(holes))
-        c, s_, b_, l_ = _standoffs(r, hole_candidates(scene, h, o, process.tolerance, process.gamma_step_deg), h,
-                                   process)
+        c, l_ = _standoffs(r, hole_candidates(scene, h, o, process.tolerance, process.gamma_step_deg), h, process)
         stand.append(c)
         lines.append(l_)
-        surf.append(s_)
-        bott.append(b_)
     lap("candidates")
     seq, vias_of, _ = choose(scene, holes, stand, home, limits,
                              progress=lambda d, t: say("order, choice and transitions", d, t))
     lap("order and transitions")
     moves, via, plans, reach = [], [], [], {}
+    feed_scene = replace(scene, clearance=0.0)
     steps = [(-1, 0)] + [(h, seq.choice[h]) for h in seq.order] + [(-1, 0)]
     q_of = lambda h, k: home if h < 0 else stand[h].q[k]                              # noqa: E731
     name_of = lambda h: "home" if h < 0 else (holes[h].name or f"hole {h + 1}")     # noqa: E731
@@ -200,12 +197,12 @@ def plan_job(scene, holes, home, limits: MotionLimits, process: Process = Proces
                           np.stack([x, y]), move_time(limits, x, y)))
             reach[b] = reach.get(b, 0.0) + moves[-1][3]
         if b >= 0:
-            moves += _process_moves(scene, name_of(b), *lines[b][j], process, holes[b], limits.velocity)
+            moves += _process_moves(scene, feed_scene, name_of(b), *lines[b][j], process, holes[b], limits.velocity)
     lap("process motions")
     # compensation of every hole at once (surface and bottom), exact clearance reports
     order = seq.order
-    Qh = np.stack([surf[h][seq.choice[h]] for h in order])
-    Qb = np.stack([bott[h][seq.choice[h]] for h in order])
+    Qh = np.stack([lines[h][seq.choice[h]][0][0] for h in order])      # the surface posture: up's start
+    Qb = np.stack([lines[h][seq.choice[h]][1][-1] for h in order])     # the bottom posture: down's end
     W = np.stack([holes[h].wrench(np.asarray(optima[h].axis, float)) for h in order])
     comp, comp_b = compensate(r, Qh, W), compensate(r, Qb, W)
     cs = scene.collision()

@@ -30,9 +30,10 @@ def _quiet_and_seeded(ou):
         ou.RNG.setSeed(SEED)
 
 
-def rrt_connect(scene, q0, q1, time_s: float = TIME_S) -> list[np.ndarray] | None:
+def rrt_connect(scene, q0, q1, time_s: float = TIME_S, check_direct: bool = True) -> list[np.ndarray] | None:
     """Via postures ``[(n,), …]`` [rad] of a collision-free joint path ``q0 → via … → q1`` inside the
-    joint limits, or None when RRT-Connect finds none in ``time_s`` or its path fails the check.
+    joint limits, or None when RRT-Connect finds none in ``time_s`` or its path fails the check;
+    ``check_direct=False`` when the caller already knows the straight move is blocked.
 
     >>> import stiffpose as sp
     >>> cell = sp.load_scenario(sp.robot.data_root() / "scenarios/cells/m10ia_drilling_cell.toml")
@@ -40,16 +41,18 @@ def rrt_connect(scene, q0, q1, time_s: float = TIME_S) -> list[np.ndarray] | Non
     []
     """
     q1 = np.asarray(q1, float)
-    found = rrt_connect_any(scene, q0, q1[None], time_s)
+    found = rrt_connect_any(scene, q0, q1[None], time_s, check_direct)
     return None if found is None else found[0]
 
 
-def rrt_connect_any(scene, q0, goals, time_s: float = TIME_S) -> tuple[list[np.ndarray], int] | None:
+def rrt_connect_any(scene, q0, goals, time_s: float = TIME_S,
+                    check_direct: bool = True) -> tuple[list[np.ndarray], int] | None:
     """A collision-free joint path from ``q0`` to any of ``goals (G, n)`` [rad]: ``(via postures, index of
-    the goal reached)``, or None (nothing found in ``time_s``, or the path fails the check)."""
+    the goal reached)``, or None (nothing found in ``time_s``, or the path fails the check); a free
+    straight move to a goal is taken first unless ``check_direct`` is False."""
     from ompl import base as ob, geometric as og, util as ou
     q0, goals = np.asarray(q0, float), np.atleast_2d(np.asarray(goals, float))
-    for g, q1 in enumerate(goals):
+    for g, q1 in enumerate(goals if check_direct else ()):
         if check_path(scene, np.stack([q0, q1])).ok:
             return [], g
     _quiet_and_seeded(ou)

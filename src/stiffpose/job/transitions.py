@@ -53,23 +53,20 @@ def via_points(scene, a, b, home, sampler: bool = True) -> Vias:
     if first.ok:
         return Vias([], "direct")
     r = scene.robot
-    options = []
-    for dz in LIFTS:
-        la, lb = _lift(r, a, dz), _lift(r, b, dz)
-        if la is not None and lb is not None:
-            options.append(([la, lb], f"lift {dz:g} m"))
+    lifted = {dz: (_lift(r, a, dz), _lift(r, b, dz)) for dz in LIFTS}
+    options = [([la, lb], f"lift {dz:g} m") for dz, (la, lb) in lifted.items() if la is not None and lb is not None]
     options.append(([home], "home"))
     fa, fb = home.copy(), home.copy()
     fa[0], fb[0] = a[0], b[0]
     options.append(([fa, fb], "swing"))
-    la, lb = _lift(r, a, LIFTS[1]), _lift(r, b, LIFTS[1])
+    la, lb = lifted[LIFTS[1]]
     if la is not None and lb is not None:
         options.append(([la, fa, fb, lb], "lift and swing"))
     for vias, how in options:
         if check_path(scene, np.stack([a] + vias + [b])).ok:
             return Vias(vias, how, first.pair)
     if sampler:
-        pts = rrt_connect(scene, a, b)
+        pts = rrt_connect(scene, a, b, check_direct=False)             # the straight move was checked above
         if pts is not None:
             return Vias(pts, "RRT-Connect", first.pair)
     return Vias(None, "", first.pair)
