@@ -167,3 +167,21 @@ def test_a_job_part_frame_far_away_names_the_file(tmp_path):
     p = _copy(tmp_path, ROOT / "problems/drill_job.toml", lambda s: s.replace("xyz = [0.95, -0.15, 0.55]", "xyz = [1e12, -0.15, 0.55]"))
     msg = _error(p)
     assert str(p) in msg and "[part] places hole 'A1'" in msg
+
+
+@pytest.mark.parametrize("edit, msg", [
+    (lambda s: s.replace("thrust = 250.0", "thurst = 250.0"), "process: unknown key 'thurst' (did you mean 'thrust'?)"),
+    (lambda s: s.replace("torque = 3.0", "torqe = 3.0"), "unknown key 'torqe' (did you mean 'torque'?)"),
+    (lambda s: s.replace("[motion]", "[motoin]"), "unknown key 'motoin' (did you mean 'motion'?)"),
+    (lambda s: s.replace('angle_unit = "deg"', 'angle_unit = "deg"\nlenght_unit = "mm"'),
+     "unknown key 'lenght_unit' (did you mean 'length_unit'?)"),
+    (lambda s: s.replace("formats = [", "formts = ["), "unknown key 'formts' (did you mean 'formats'?)"),
+    (lambda s: s.replace('name = "A1"', 'name = "A1"\ndepht = 0.01'), "unknown key 'depht' (did you mean 'depth'?)"),
+    (lambda s: s.replace('name = "A1"', 'name = "A1"\nlateral = 2.0'), "lateral"),
+    (lambda s: s.replace('name = "A1"', 'name = "A1"\nloads = [[1, 2, 3]]'), "loads[0]"),
+    (lambda s: s.replace('"fanuc", "view"]', '"fanuc", "veiw"]'), "formats: expected a list of"),
+])
+def test_job_file_typos_and_bad_values_are_named(tmp_path, edit, msg):
+    p = _copy(tmp_path, ROOT / "problems/drill_job.toml", edit)
+    text = _error(p)
+    assert str(p) in text and msg in text, text
