@@ -7,6 +7,9 @@ world = the robot base frame unless ``[robot]`` gives a base pose)::
     name = "fanuc_m10ia"            # bundled name or path to a robot file
     base_xyz = [0, 0, 0]
     base_rpy = [0, 0, 0]
+    stiffness_file = "ident/result.json"   # optional: an identification result (stiffpose identify)
+    stiffness_method = "bounded"    # which estimator's answer, when the file holds several
+    prior_sd = 0.3                  # relative σ of joints the data did not identify (else refused)
     [tool]
     tcp_xyz = [0, 0, 0.22]          # TCP in the tool0 frame
     tcp_rpy = [0, 0, 0]
@@ -102,7 +105,7 @@ class Scenario:
 
 
 TOP_KEYS = ("name", "description", "robot", "tool", "obstacles", "limits", "length_unit", "angle_unit")
-ROBOT_KEYS = ("name", "base_xyz", "base_rpy")
+ROBOT_KEYS = ("name", "base_xyz", "base_rpy", "stiffness_file", "stiffness_method", "prior_sd")
 TOOL_KEYS = ("tcp_xyz", "tcp_rpy", "boxes", "mesh", "mesh_xyz", "mesh_rpy")
 GEOMETRY_KEYS = ("name", "size", "mesh", "xyz", "rpy")
 LIMIT_KEYS = ("clearance", "wrist_deg", "shoulder_m", "elbow_deg", "inv_condition")
@@ -165,6 +168,13 @@ def load_scenario(path) -> Scenario:
     tl = schema.fields(schema.table(doc, "tool", where), tw, (), TOOL_KEYS)
     tcp = xyz_rpy_to_transform(_vec3(tl, "tcp_xyz", tw, lu, [0, 0, 0]), _vec3(tl, "tcp_rpy", tw, au, [0, 0, 0]))
     robot = robot.with_base(base).with_tool(tcp)
+    if "stiffness_file" in rb:
+        from stiffpose.identification.io import read_identified
+        robot = read_identified(resolve(p, schema.string(rb, "stiffness_file", rw), f"{rw}.stiffness_file"), robot,
+                                schema.string(rb, "stiffness_method", rw) if "stiffness_method" in rb else None,
+                                schema.number(rb, "prior_sd", rw, nonneg=True, hi=10.0) if "prior_sd" in rb else None)
+    elif "stiffness_method" in rb or "prior_sd" in rb:
+        raise InputError(f"{rw}: stiffness_method / prior_sd go with stiffness_file = \"identified.json\"")
     tool = [_geometry(b, f"{tw}.boxes[{i}]", p, lu, au) for i, b in enumerate(schema.tables(tl, "boxes", tw))]
     if "mesh" in tl:
         tool.append(_geometry({"mesh": tl["mesh"], "xyz": tl.get("mesh_xyz", [0, 0, 0]),

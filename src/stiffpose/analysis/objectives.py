@@ -7,7 +7,9 @@ import numpy as np
 
 from stiffpose.errors import InputError
 
-OBJECTIVES = ("norm", "lateral", "worst_case", "expected")
+OBJECTIVES = ("norm", "lateral", "worst_case", "expected", "upper_bound")
+UPPER_LEVEL = 0.95                 # the upper_bound objective is the top of this two-sided interval
+Z_UPPER = 1.959963984540054        # its normal quantile, scipy.stats.norm.ppf(0.975)
 
 
 def on_axis_tool(robot) -> bool:
@@ -31,7 +33,8 @@ def deflection_objective(dt, d, wrench_world, C=None, objective: str = "norm", h
     ``norm`` ‖δp‖; ``lateral`` the part of δp perpendicular to the tool axis ``d``; ``worst_case``
     the largest ‖δp‖ over ``hole``'s load set (:mod:`~stiffpose.analysis.loads`), or, with no set,
     ‖F‖ · σ_max of the translational compliance ``C`` (every force direction); ``expected`` the
-    root mean square of ‖δp‖ over the load set (‖δp‖ of the nominal load without one).
+    root mean square of ‖δp‖ over the load set (‖δp‖ of the nominal load without one);
+    ``upper_bound`` needs the robot's covariance (:func:`predicted_objective`).
     """
     dp = dt[..., :3]
     kind = getattr(hole, "load_set", None)
@@ -51,7 +54,47 @@ def deflection_objective(dt, d, wrench_world, C=None, objective: str = "norm", h
             return loads.disc_worst(a, B) if objective == "worst_case" else loads.disc_rms(a, B)
         s = np.linalg.eigvalsh(0.5 * (C[..., :3, :3] + np.swapaxes(C[..., :3, :3], -1, -2)))[..., -1]
         return np.linalg.norm(wrench_world[..., :3], axis=-1) * s
+    if objective == "upper_bound":
+        raise InputError("upper_bound objective: use predicted_objective (it needs the robot's covariance)")
     raise InputError(f"objective: expected one of {', '.join(OBJECTIVES)}, got {objective!r}")
+
+
+def deflection_spread(J, w, x, S):
+    """‖δp‖ [m], its delta-method standard deviation [m] and gradient ``g`` [m·N·m/rad] w.r.t. the
+    joint compliances ``x (n,) [rad/(N·m)]`` with covariance ``S (n, n)``.
+
+    ``δp = A x`` with ``A = J_t diag(Jᵀ w)`` (3 × n), ``g = Aᵀ A x / ‖A x‖``, ``σ² = gᵀ S g``;
+    ``J (..., 6, n)``, ``w (..., 6)`` → ``(nrm (...), sd (...), g (..., n))``.
+
+    >>> J = np.zeros((6, 2)); J[0] = [1.0, 0.0]; J[3] = [0.0, 1.0]
+    >>> [float(v) for v in deflection_spread(J, np.array([100.0, 0, 0, 0, 0, 0]), np.array([1e-6, 1e-6]),
+    ...                                      np.diag([1e-14, 1e-14]))[:2]]
+    [0.0001, 1e-05]
+    """
+    A = J[..., :3, :] * np.einsum("...ji,...j->...i", J, w)[..., None, :]
+    dp = A @ x
+    nrm = np.linalg.norm(dp, axis=-1)
+    g = np.einsum("...ji,...j->...i", A, dp) / np.maximum(nrm, 1e-300)[..., None]
+    var = np.einsum("...i,ij,...j->...", g, S, g)
+    return nrm, np.sqrt(np.maximum(var, 0.0)), g
+
+
+def robot_interval(robot, q, w):
+    """``(lo, hi)`` [m], the :data:`UPPER_LEVEL` interval of ‖δp‖ at postures ``q (..., n)`` under
+    wrenches ``w (..., 6)`` from the robot's ``compliance_covariance``, or None when it has none.
+
+    >>> import stiffpose as sp
+    >>> r = sp.load_robot("fanuc_m10ia")
+    >>> S = np.diag((0.1 / r.stiffness) ** 2)                 # every compliance ±10 %
+    >>> lo, hi = robot_interval(r.with_stiffness(r.stiffness, covariance=S), np.zeros(6), [0, 0, -250.0, 0, 0, 0])
+    >>> round(float(lo) * 1e6, 2), round(float(hi) * 1e6, 2)
+    (86.25, 110.24)
+    """
+    if robot.compliance_covariance is None:
+        return None
+    w = np.asarray(w, float)
+    nrm, sd, _ = deflection_spread(robot.jacobian(q), w, 1.0 / robot.stiffness, robot.compliance_covariance)
+    return np.maximum(nrm - Z_UPPER * sd, 0.0), nrm + Z_UPPER * sd
 
 
 def predicted_objective(robot, q, d, w, objective: str = "norm", hole=None):
@@ -59,7 +102,9 @@ def predicted_objective(robot, q, d, w, objective: str = "norm", hole=None):
 
     ``q (..., n)``, tool axes ``d (..., 3)``, wrenches ``w (..., 6)`` in world →
     ``(objective (...), dt (..., 6))`` with ``dt = J K⁻¹ Jᵀ w``; ``hole`` gives the load set of the
-    ``worst_case`` and ``expected`` objectives.
+    ``worst_case`` and ``expected`` objectives; ``upper_bound`` is ‖δp‖ + z σ, the top of the
+    :data:`UPPER_LEVEL` interval of the nominal load's deflection from the robot's
+    ``compliance_covariance`` (:func:`deflection_spread`).
 
     >>> import stiffpose as sp
     >>> r, q = sp.load_robot("fanuc_m10ia"), np.array([0.1, 0.3, -0.2, 0.0, -1.1, 0.4])
@@ -71,6 +116,14 @@ def predicted_objective(robot, q, d, w, objective: str = "norm", hole=None):
     J = robot.jacobian(q)
     C = (J / robot.require_stiffness()) @ np.swapaxes(J, -1, -2)
     dt = np.einsum("...ab,...b->...a", C, w)
+    if objective == "upper_bound":
+        S = robot.compliance_covariance
+        if S is None:
+            raise InputError(f"the upper_bound objective needs the covariance of the stiffness: robot "
+                             f"{robot.name!r} has none (identify it: IdentificationResult.to_robot(), or a "
+                             f"cell's [robot] stiffness_file)")
+        nrm, sd, _ = deflection_spread(J, w, 1.0 / robot.stiffness, S)
+        return nrm + Z_UPPER * sd, dt
     return deflection_objective(dt, d, w, C, objective, hole), dt
 
 

@@ -79,6 +79,33 @@ class IdentificationResult:
     covariance: np.ndarray | None = None
     robot: object = None
 
+    def to_robot(self, robot=None, source: str | None = None, prior_sd: float | None = None):
+        """The robot with this estimate as its stiffness and ``covariance`` as its
+        ``compliance_covariance``, ready for planning (the ``upper_bound`` objective, the job's
+        deflection intervals).  ``robot`` defaults to the one identified (pass e.g. a cell's robot,
+        with its base and tool: stiffness and covariance do not depend on them).
+
+        Refuses (InputError) an estimate that is not a usable stiffness: a joint the data cannot see
+        (NaN, or unbounded variance), or a non-positive / infinite value (``mp``).  A joint held at the
+        prior (``bounded``, ``ridge``, not identifiable) has no variance from the data; it is refused
+        too unless ``prior_sd`` says how far to trust the prior: its compliance then gets the standard
+        deviation ``prior_sd · x`` (e.g. 0.3 for ±30 %), uncorrelated with the others.
+
+        >>> import stiffpose as sp
+        >>> r = sp.load_robot("fanuc_m10ia")
+        >>> meas = sp.simulate_measurements(r, sp.thesis_postures(r), [100, -80, -300, 5, -4, 3], noise="tracker", rng=0)
+        >>> ri = sp.identify(meas, r, method="bounded").to_robot()
+        >>> ri.compliance_covariance.shape, ri.stiffness_source
+        ((6, 6), 'identified (bounded)')
+        """
+        robot = self.robot if robot is None else robot
+        if robot is None:
+            raise InputError("to_robot: give robot= (this result does not carry its model)")
+        if self.covariance is None:
+            raise InputError(f"to_robot: the {self.method} estimate has no covariance")
+        return identified_robot(robot, self.stiffness, self.identifiable, self.covariance, self.method,
+                                prior_sd, source)
+
     def to_dict(self) -> dict:
         return {"method": self.method, "solver": self.solver, "status": self.status.value,
                 "stiffness": self.stiffness, "ci": self.ci, "identifiable": self.identifiable,
@@ -87,6 +114,33 @@ class IdentificationResult:
                 "notes": list(self.notes),
                 "covariance_compliance": self.covariance, "units": {"stiffness": "N·m/rad", "ci": "N·m/rad",
                                                                     "covariance_compliance": "(rad/(N·m))^2"}}
+
+
+def identified_robot(robot, stiffness, identifiable, covariance, method: str, prior_sd=None, source=None,
+                     where: str = "to_robot"):
+    """``robot`` with an identified stiffness ``(n,)`` and compliance covariance ``(n, n)`` (the checks of
+    :meth:`IdentificationResult.to_robot`; ``where`` starts the messages)."""
+    k = np.asarray(stiffness, float)
+    S = np.asarray(covariance, float)
+    bad = ~(np.isfinite(k) & (k > 0)) | ~np.isfinite(np.diag(S))
+    held = ~np.asarray(identifiable, bool) & ~bad
+    if bad.any():
+        names = ", ".join(robot.joint_names[j] for j in np.flatnonzero(bad))
+        raise InputError(f"{where}: the {method} estimate is not a usable stiffness for {names} "
+                         f"(not identified, non-positive or unbounded): use method 'bounded', or "
+                         f"measure loads that excite these joints")
+    if held.any():
+        names = ", ".join(robot.joint_names[j] for j in np.flatnonzero(held))
+        if prior_sd is None:
+            raise InputError(f"{where}: {names} not identified (held at the prior, no variance from the data): "
+                             f"give prior_sd (the prior's relative standard deviation, e.g. 0.3)")
+        if not (np.isfinite(prior_sd) and prior_sd >= 0):
+            raise InputError(f"{where}: prior_sd: expected a relative standard deviation ≥ 0, got {prior_sd!r}")
+        S = S.copy()
+        S[held, :] = 0.0
+        S[:, held] = 0.0
+        S[held, held] = (prior_sd / k[held]) ** 2
+    return robot.with_stiffness(k, source or f"identified ({method})", covariance=S)
 
 
 def _weights(meas: Measurements) -> tuple[np.ndarray, bool]:

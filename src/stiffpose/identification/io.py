@@ -166,3 +166,63 @@ def write_measurements(meas: Measurements, path) -> Path:
     for row in A:
         wr.writerow([repr(float(v)) for v in row])
     return write_atomic(Path(path), buf.getvalue())
+
+
+def read_identified(path, robot, method: str | None = None, prior_sd: float | None = None):
+    """``robot`` with the stiffness and compliance covariance of an identification result file: the
+    ``result.json`` that ``stiffpose identify`` or ``stiffpose solve`` (kind ``identification``) writes.
+
+    ``method``: which estimator's answer (required when the file holds several; default its only one);
+    ``prior_sd``: as :meth:`IdentificationResult.to_robot`.  The file's robot name and joint count must
+    match ``robot``'s.  Errors name the file and the field.
+    """
+    import json
+    from stiffpose.identification.estimators import identified_robot
+    from stiffpose.io.files import read_text_file
+    from stiffpose.io.schema import suggest
+    p = Path(path)
+    try:
+        doc = json.loads(read_text_file(p, "identification result (JSON)"))
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{p}: not JSON ({exc.msg}, line {exc.lineno})") from None
+    if not isinstance(doc, dict):
+        raise InputError(f"{p}: expected an identification result (a JSON object)")
+    if doc.get("kind", "identification") != "identification":
+        raise InputError(f"{p}: a {doc.get('kind')!r} result, expected an identification result")
+    if "robot" in doc and doc["robot"] != robot.name:
+        raise InputError(f"{p}: identified for robot {doc['robot']!r}, the cell's robot is {robot.name!r}")
+    results = doc.get("results", [doc])
+    if not isinstance(results, list) or not all(isinstance(r, dict) for r in results):
+        raise InputError(f"{p}: results: expected a list of estimator results")
+    methods = [str(r.get("method")) for r in results]
+    if method is None:
+        if len(results) != 1:
+            raise InputError(f"{p}: holds {', '.join(methods)}: say which (method / stiffness_method)")
+        res = results[0]
+    elif method in methods:
+        res = results[methods.index(method)]
+    else:
+        raise InputError(f"{p}: no {method!r} result{suggest(method, methods)}; it holds {', '.join(methods)}")
+    n = robot.n
+    where = f"{p}: {res.get('method')}"
+
+    def arr(key, shape):
+        v = res.get(key)
+        if v is None:
+            raise InputError(f"{where}: {key} missing")
+        try:
+            a = np.array([[np.nan if x is None else x for x in row] for row in v] if len(shape) == 2
+                         else [np.nan if x is None else x for x in v], float)
+        except (TypeError, ValueError):
+            raise InputError(f"{where}: {key}: expected numbers of shape {shape}") from None
+        if a.shape != shape:
+            raise InputError(f"{where}: {key}: expected shape {shape}, got {a.shape}")
+        return a
+
+    k = arr("stiffness", (n,))
+    S = arr("covariance_compliance", (n, n))
+    ident = np.array(res.get("identifiable", [True] * n), bool)
+    if ident.shape != (n,):
+        raise InputError(f"{where}: identifiable: expected {n} booleans")
+    return identified_robot(robot, k, ident, S, str(res.get("method")), prior_sd, f"identified ({p.name})",
+                            where=where)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from stiffpose.analysis.objectives import deflection_spread
 from stiffpose.checks import check_array
 from stiffpose.errors import InputError
 
@@ -41,18 +42,11 @@ def deflection_interval(result, q, wrench, level: float = 0.95, robot=None) -> t
         raise InputError(f"level: expected a probability in (0, 1), got {level!r}")
     q = check_array(q, "q", (robot.n,))
     w = np.broadcast_to(check_array(wrench, "wrench", (6,)), q.shape[:-1] + (6,))
-    J = robot.jacobian(q)
-    A = J[..., :3, :] * np.einsum("...ji,...j->...i", J, w)[..., None, :]        # (..., 3, n)
     x = 1.0 / np.asarray(result.stiffness, float)
     x = np.where(np.isfinite(x), x, 1.0 / robot.require_stiffness())
-    dp = A @ x
-    nrm = np.linalg.norm(dp, axis=-1)
-    g = np.einsum("...ji,...j->...i", A, dp) / np.maximum(nrm, 1e-300)[..., None]
     S = np.asarray(result.covariance, float)
     blind = ~np.isfinite(np.diag(S))
-    Sf = np.where(np.isfinite(S), S, 0.0)
-    var = np.einsum("...i,ij,...j->...", g, Sf, g)
-    sd = np.sqrt(np.maximum(var, 0.0))
+    nrm, sd, g = deflection_spread(robot.jacobian(q), w, x, np.where(np.isfinite(S), S, 0.0))
     scale = np.abs(g).max(axis=-1, keepdims=True)
     touches = ((np.abs(g[..., blind]) > 1e-9 * scale).any(axis=-1) if blind.any()
                else np.zeros(nrm.shape, bool))               # a blind joint this load actually loads

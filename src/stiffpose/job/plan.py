@@ -15,6 +15,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from stiffpose.analysis.objectives import robot_interval
 from stiffpose.errors import InfeasibleError, InputError
 from stiffpose.job.compensate import compensate
 from stiffpose.job.linear import linear_paths
@@ -61,7 +62,9 @@ class HolePlan:
     ``branch``, ``deflection`` [m] (the objective), ``optimum`` [m] (its own best), compensation
     (``q_command`` at the surface and ``bottom_command`` at the feed's end, ``error_before``, ``error_after`` [m]
     at the surface, ``compensated``), ``clearance`` [m] and ``pair``; ``reach_time`` [s] of the joint
-    moves from the previous hole (or home) to its standoff."""
+    moves from the previous hole (or home) to its standoff; ``interval`` ``(lo, hi)`` [m] of ‖δp‖ at
+    the surface posture, the 95 % interval from the robot's ``compliance_covariance`` (None without
+    one)."""
 
     hole: object
     q: np.ndarray
@@ -78,6 +81,7 @@ class HolePlan:
     clearance: float
     pair: tuple
     reach_time: float = 0.0
+    interval: tuple | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -205,6 +209,7 @@ def plan_job(scene, holes, home, limits: MotionLimits, process: Process = Proces
     Qb = np.stack([lines[h][seq.choice[h]][1][-1] for h in order])     # the bottom posture: down's end
     W = np.stack([holes[h].wrench(np.asarray(optima[h].axis, float)) for h in order])
     comp, comp_b = compensate(r, Qh, W), compensate(r, Qb, W)
+    iv = robot_interval(r, Qh, W)
     cs = scene.collision()
     for m, h in enumerate(order):
         k = seq.choice[h]
@@ -213,7 +218,8 @@ def plan_job(scene, holes, home, limits: MotionLimits, process: Process = Proces
                               float(stand[h].objective[k]), float(optima[h].objective), comp.q_command[m],
                               comp_b.q_command[m], float(comp.error_before[m]), float(comp.error_after[m]),
                               bool(comp.converged[m] and comp_b.converged[m]), float(rep.clearance),
-                              tuple(rep.closest), reach[h]))
+                              tuple(rep.closest), reach[h],
+                              None if iv is None else (float(iv[0][m]), float(iv[1][m]))))
     lap("compensation")
     total = float(sum(m[3] for m in moves))
     # baseline: each hole's own optimum, in pattern order, the same process moves

@@ -261,9 +261,9 @@ def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0
             if o_r < obj * (1 - 1e-9):
                 q, obj, di, s, refined, rstatus = qr, o_r, d0, s0, True, st
     br = None
-    if robust and refine:
+    if (robust or objective == "upper_bound") and refine:
         # the nominal optimum is a candidate too: a robust posture must never be worse under the set
-        # than the posture planned for the nominal load alone
+        # (or its upper bound) than the posture planned for the nominal load alone
         nom = plan_posture(scene, replace(hole, lateral=0.0, loads=None), "norm", tilt_deg, gamma_step_deg,
                            refine, direction_step_deg, baselines=False)
         if nom.status.answered:

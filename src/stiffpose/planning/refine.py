@@ -43,8 +43,9 @@ def _chain_expr(robot, q):
 
 def _key(robot, objective):
     ch = robot.chain
+    S = robot.compliance_covariance if objective == "upper_bound" else None
     return (ch.T_base.tobytes(), ch.F.tobytes(), ch.sign.tobytes(), ch.offset.tobytes(), ch.T_tip.tobytes(),
-            robot.require_stiffness().tobytes(), objective)
+            robot.require_stiffness().tobytes(), objective, None if S is None else S.tobytes())
 
 
 @per_thread(maxsize=16, key=_key)
@@ -72,6 +73,14 @@ def _build(robot, objective: str):
         Cff = (Jt / ca.repmat(ca.DM(k).T, 3, 1)) @ Jt.T
         P = ca.DM.eye(3) - d @ d.T
         f = ca.sumsqr(dp) + 0.5 * (rho * F) ** 2 * ca.trace(Cff @ P @ Cff.T)
+    elif objective == "upper_bound":
+        # (‖δp‖ + z σ)², σ² = gᵀ S g, g = Aᵀ δp / ‖δp‖, A = J_t diag(τ) (objectives.deflection_spread)
+        from stiffpose.analysis.objectives import Z_UPPER
+        A = J[:3, :] * ca.repmat(tau.T, 3, 1)
+        nrm = ca.sqrt(ca.sumsqr(dp) + 1e-30)
+        g = A.T @ dp / nrm
+        sd = ca.sqrt(ca.bilin(ca.DM(robot.compliance_covariance), g, g) + 1e-30)
+        f = (nrm + Z_UPPER * sd) ** 2
     else:  # worst_case: F² · λ_max(C_tt) has no smooth closed form; use the Frobenius norm² as
         # a smooth upper bound for the refinement (the verified answer reports the true value)
         Jt = J[:3, :]
@@ -93,7 +102,8 @@ def _build(robot, objective: str):
 
 def refine(robot, q0, point, axis, cos_tilt, thrust, torque, objective, limits, lateral: float = 0.0):
     """IPOPT from ``q0``; returns ``(q, status)`` (q None if the solver did not succeed).  ``objective``
-    "norm", "lateral", "worst_case" or "expected_disc" (with the lateral fraction ``lateral``)."""
+    "norm", "lateral", "worst_case", "upper_bound" or "expected_disc" (with the lateral fraction
+    ``lateral``)."""
     solver = _build(robot, objective)
     lo, hi = robot.lower.copy(), robot.upper.copy()
     s5 = np.sin(np.deg2rad(limits.wrist_deg))

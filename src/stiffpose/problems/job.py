@@ -78,6 +78,7 @@ class JobResult(Result):
                            "diameter_m": h.hole.diameter, "reach_time_s": h.reach_time, "q": h.q, "q_command": h.q_command, "standoff_q": h.standoff,
                            "bottom_q": h.bottom, "bottom_command": h.bottom_command, "branch": h.branch,
                            "deflection_m": h.deflection, "optimum_m": h.optimum,
+                           "deflection_interval_m": None if h.interval is None else list(h.interval),
                            "error_uncompensated_m": h.error_before, "error_compensated_m": h.error_after,
                            "compensated": h.compensated, "clearance_m": h.clearance, "closest_pair": list(h.pair)}
                           for h in jp.holes],
@@ -90,16 +91,20 @@ class JobResult(Result):
             return []
         from stiffpose.kinematics import BRANCH_NAMES
         t = Table(title=f"{self.problem.name}: drilling job, {len(jp.holes)} holes in visiting order")
-        for c in ("#", "hole", "branch", "q [deg]", "δ [µm]", "error w/o comp. [µm]", "with [µm]", "clear. [mm]",
-                  "closest pair", "reach [s]"):
+        ivs = jp.holes[0].interval is not None
+        for c in ("#", "hole", "branch", "q [deg]", "δ [µm]") + (("δ 95 % [µm]",) if ivs else ()) + (
+                  "error w/o comp. [µm]", "with [µm]", "clear. [mm]", "closest pair", "reach [s]"):
             t.add_column(c, justify="left" if c in ("hole", "closest pair", "branch", "q [deg]") else "right",
                          no_wrap=c != "closest pair")
         for i, h in enumerate(jp.holes, 1):
             t.add_row(str(i), h.hole.name, BRANCH_NAMES[h.branch] if h.branch >= 0 else "numeric",
                       " ".join(fmt(v, ".0f") for v in np.rad2deg(h.q)), f"{h.deflection * 1e6:.2f}",
+                      *((f"{h.interval[0] * 1e6:.2f}–{h.interval[1] * 1e6:.2f}",) if ivs else ()),
                       f"{h.error_before * 1e6:.2f}", f"{h.error_after * 1e6:.3f}", f"{h.clearance * 1e3:.1f}",
                       " ↔ ".join(h.pair), f"{h.reach_time:.2f}")
-        t.caption = ("δ: predicted TCP deflection at the chosen posture; error: the loaded TCP's distance from the "
+        t.caption = ("δ: predicted TCP deflection at the chosen posture"
+                     + ("; δ 95 %: its interval from the identified stiffness's covariance" if ivs else "")
+                     + "; error: the loaded TCP's distance from the "
                      "hole without and with the compensated command; reach: joint-move time from the previous "
                      "hole's standoff (or home)")
         return [t, kv_table("what the job chose, and what it gained", self.choices(), justify="left")]

@@ -51,6 +51,10 @@ class Robot:
     stiffness : (n,) float [N·m/rad] or None
         Joint stiffness of the VJM model; ``None`` when the source has none.
     stiffness_source : str
+    compliance_covariance : (n, n) float [(rad/(N·m))²] or None
+        Covariance of the joint compliances x = 1/k when the stiffness was identified
+        (:meth:`IdentificationResult.to_robot`); the ``upper_bound`` objective and the job's
+        deflection intervals use it.
     meshes : tuple of Mesh
     T_flange_tcp : (4, 4) float [m]
         TCP in the flange (``tool0``) frame; identity for the bare flange.
@@ -71,6 +75,7 @@ class Robot:
     velocity: np.ndarray | None = None
     stiffness: np.ndarray | None = None
     stiffness_source: str = ""
+    compliance_covariance: np.ndarray | None = None
     meshes: tuple = ()
     T_flange_tcp: np.ndarray = field(default_factory=lambda: np.eye(4))
     T_world_base: np.ndarray = field(default_factory=lambda: np.eye(4))
@@ -100,6 +105,10 @@ class Robot:
                 if v.shape != (n,) or not np.all(np.isfinite(v)) or np.any(v <= 0):
                     raise InputError(f"{where}: {key}: expected {n} finite positive values, got {v.tolist()}")
                 object.__setattr__(self, key, v)
+        if self.compliance_covariance is not None:
+            object.__setattr__(self, "compliance_covariance", _covariance(self.compliance_covariance, n, where))
+            if self.stiffness is None:
+                raise InputError(f"{where}: compliance_covariance without stiffness")
         object.__setattr__(self, "lower", lo)
         object.__setattr__(self, "upper", hi)
         object.__setattr__(self, "joint_names", tuple(self.joint_names))
@@ -255,15 +264,18 @@ class Robot:
         """
         return replace(self, T_world_base=T_world_base)
 
-    def with_stiffness(self, k, source: str = "user") -> "Robot":
-        """The same robot with joint stiffness ``k (n,) [N·m/rad]``.
+    def with_stiffness(self, k, source: str = "user", covariance=None) -> "Robot":
+        """The same robot with joint stiffness ``k (n,) [N·m/rad]`` and, optionally, the covariance
+        ``(n, n) [(rad/(N·m))²]`` of its compliances 1/k (symmetric, finite, positive semidefinite);
+        without it the robot has none, whatever it had before.
 
-        >>> sp.load_robot("fanuc_m10ia").with_stiffness([1e7, 6e6, 6e6, 2e4, 4e4, 3e4]).stiffness[3]
-        np.float64(20000.0)
+        >>> r = sp.load_robot("fanuc_m10ia").with_stiffness([1e7, 6e6, 6e6, 2e4, 4e4, 3e4])
+        >>> r.stiffness[3], r.compliance_covariance is None
+        (np.float64(20000.0), True)
         """
         from stiffpose.checks import check_positive
         k = check_positive(k, "stiffness", (self.n,))
-        return replace(self, stiffness=k, stiffness_source=source)
+        return replace(self, stiffness=k, stiffness_source=source, compliance_covariance=covariance)
 
     def with_opw(self, opw: kin.OPWParameters) -> "Robot":
         """The same robot with the closed-form OPW inverse kinematics (complete, all branches).
@@ -288,6 +300,18 @@ class Robot:
             raise InputError(f"robot {self.name!r} has no joint stiffness: give [stiffness] in its "
                              f"robot file or pass k=…")
         return self.stiffness
+
+
+def _covariance(S, n: int, where: str) -> np.ndarray:
+    """A checked, read-only compliance covariance ``(n, n)``."""
+    S = np.array(S, dtype=float)
+    if S.shape != (n, n) or not np.all(np.isfinite(S)):
+        raise InputError(f"{where}: compliance_covariance: expected a finite {n} × {n} matrix, got shape {S.shape}"
+                         + ("" if S.shape != (n, n) else " with non-finite entries (a joint the data cannot see)"))
+    scale = max(float(np.abs(S).max()), 1e-300)
+    if np.abs(S - S.T).max() > 1e-9 * scale or np.linalg.eigvalsh(0.5 * (S + S.T))[0] < -1e-9 * scale:
+        raise InputError(f"{where}: compliance_covariance: expected a symmetric positive semidefinite matrix")
+    return _frozen(0.5 * (S + S.T))
 
 
 def _frozen(a) -> np.ndarray:
