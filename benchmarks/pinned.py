@@ -249,7 +249,25 @@ def deflection_interval_study():
     return out
 
 
-GROUPS = {"drill_job": drill_job, "robust_study": robust_study, "deflection_interval": deflection_interval_study, "drill_posture": drill_posture, "tilt_cone": tilt_cone, "placement": placement, "zones": zones,
+def upper_bound_study():
+    """docs/identification.md: the upper-bound optimum against the nominal optimum, sparsely identified robot."""
+    from posture import upper_bound_study as study
+    s = study()
+    doc = "docs/identification.md"
+    red = 1 - s["ub_ub"] / s["nom_ub"]
+    cost = s["ub_nom"] / s["nom_nom"] - 1
+    same = int((np.abs(red) < 1e-6).sum())
+    p1 = lambda v: f"{100 * v:.1f} %"                                  # noqa: E731
+    return {
+        "ub reduction median": (float(np.median(red)), 1e-2, doc, f"{p1(np.median(red))} lower ("),
+        "ub reduction range": (float(red.max()), 1e-2, doc, f"({p1(red.min())}–{p1(red.max())})"),
+        "nominal cost median": (float(np.median(cost)), 2e-2, doc, f"{p1(np.median(cost))} higher"),
+        "nominal cost max": (float(cost.max()), 2e-2, doc, f"(at most {p1(cost.max())})"),
+        "same posture": (same, None, doc, f"At {same} of the six holes"),
+    }
+
+
+GROUPS = {"upper_bound_study": upper_bound_study, "drill_job": drill_job, "robust_study": robust_study, "deflection_interval": deflection_interval_study, "drill_posture": drill_posture, "tilt_cone": tilt_cone, "placement": placement, "zones": zones,
           "free_axis_study": free_axis_study, "identification_study": identification_study,
           "consistency": consistency}
 

@@ -311,3 +311,33 @@ def robust_study(rho: float = 0.1, F: float = 60.0, workers: int | None = None):
     with ProcessPoolExecutor(workers or os.cpu_count(), mp_context=pool_context()) as ex:
         rows = list(ex.map(_robust_point, args, chunksize=8))
     return {k: np.array([r[k] for r in rows]) for k in rows[0]}
+
+
+UB_POINTS = ((1.0, 0.0, 0.5), (1.2, 0.2, 0.2), (0.6, 0.6, 0.3), (0.8, -0.3, 0.8), (0.9, 0.4, 0.1), (0.5, -0.7, 0.6))
+
+
+def sparse_identified_robot(robot, n_poses: int = 15, prior_sd: float = 0.3):
+    """The robot identified from ``n_poses`` of the thesis grid (seeded choice, laser-tracker noise,
+    the rig's rich load), bounded estimator; joints it does not identify at the prior ± ``prior_sd``."""
+    idx = np.random.default_rng(1).choice(125, n_poses, replace=False)
+    meas = sp.simulate_measurements(robot, sp.thesis_postures(robot)[idx], [100, -80, -300, 5, -4, 3],
+                                    noise="tracker", rng=0)
+    return sp.identify(meas, robot, method="bounded").to_robot(prior_sd=prior_sd)
+
+
+def upper_bound_study(points=UB_POINTS):
+    """docs/identification.md: free-axis holes (250 N, 3 N·m) on the floor with the sparsely identified
+    robot: the nominal optimum (`norm`) and the upper-bound optimum (`upper_bound`), each measured by
+    both — arrays (points,) [m] ``nom_nom, nom_ub, ub_nom, ub_ub``."""
+    from stiffpose.analysis.objectives import predicted_objective
+    r = sparse_identified_robot(sp.load_robot("fanuc_m10ia"))
+    scene = sp.scenario.thesis_scene(r)
+    out = {k: [] for k in ("nom_nom", "nom_ub", "ub_nom", "ub_ub")}
+    for p in points:
+        h = sp.Hole(p, None, thrust=250.0, torque=3.0)
+        for tag, obj in (("nom", "norm"), ("ub", "upper_bound")):
+            res = sp.plan_posture(scene, h, obj)
+            w = h.wrench(res.axis)
+            out[f"{tag}_nom"].append(float(predicted_objective(r, res.q, res.axis, w, "norm")[0]))
+            out[f"{tag}_ub"].append(float(predicted_objective(r, res.q, res.axis, w, "upper_bound")[0]))
+    return {k: np.array(v) for k, v in out.items()}

@@ -89,3 +89,21 @@ def check_positive(x, name: str, shape: tuple[int, ...] | None = None) -> np.nda
     if np.any(a <= 0):
         raise InputError(f"{name}: expected strictly positive values, got {a.tolist()}")
     return a
+
+
+def check_covariance(S, name: str, n: int) -> np.ndarray:
+    """A symmetric positive semidefinite, finite ``(n, n)`` matrix (symmetrised copy), else InputError.
+
+    >>> check_covariance([[1.0, 0.0], [0.0, -1.0]], "S", 2)
+    Traceback (most recent call last):
+    ...
+    stiffpose.errors.InputError: S: expected a symmetric positive semidefinite matrix
+    """
+    S = np.array(S, dtype=float)
+    if S.shape != (n, n) or not np.all(np.isfinite(S)):
+        raise InputError(f"{name}: expected a finite {n} × {n} matrix, got shape {S.shape}"
+                         + ("" if S.shape != (n, n) else " with non-finite entries (a joint the data cannot see)"))
+    scale = max(float(np.abs(S).max()), 1e-300)
+    if np.abs(S - S.T).max() > 1e-9 * scale or np.linalg.eigvalsh(0.5 * (S + S.T))[0] < -1e-9 * scale:
+        raise InputError(f"{name}: expected a symmetric positive semidefinite matrix")
+    return 0.5 * (S + S.T)

@@ -67,9 +67,9 @@ def deflection_spread(J, w, x, S):
     ``J (..., 6, n)``, ``w (..., 6)`` → ``(nrm (...), sd (...), g (..., n))``.
 
     >>> J = np.zeros((6, 2)); J[0] = [1.0, 0.0]; J[3] = [0.0, 1.0]
-    >>> [float(v) for v in deflection_spread(J, np.array([100.0, 0, 0, 0, 0, 0]), np.array([1e-6, 1e-6]),
-    ...                                      np.diag([1e-14, 1e-14]))[:2]]
-    [0.0001, 1e-05]
+    >>> [round(float(v) * 1e6, 6) for v in deflection_spread(J, np.array([100.0, 0, 0, 0, 0, 0]),
+    ...                                                   np.array([1e-6, 1e-6]), np.diag([1e-14, 1e-14]))[:2]]
+    [100.0, 10.0]
     """
     A = J[..., :3, :] * np.einsum("...ji,...j->...i", J, w)[..., None, :]
     dp = A @ x

@@ -36,7 +36,7 @@ def posture(hole: Optional[str] = typer.Option(None, help="Hole point x,y,z in w
                                                           "omit to let the planner choose."),
             thrust: float = typer.Option(250.0, help="Thrust [N]."),
             torque: float = typer.Option(0.0, help="Drilling torque [N·m]."),
-            objective: str = typer.Option("norm", help="norm | lateral | worst_case | expected"),
+            objective: str = typer.Option("norm", help="norm | lateral | worst_case | expected | upper_bound (needs an identified robot: cell [robot] stiffness_file)"),
             tilt: float = typer.Option(0.0, help="Tilt tolerance cone around --axis [deg]."),
             lateral: float = typer.Option(0.0, help="Lateral force bound, a fraction of the thrust in any "
                                                     "direction ⟂ the axis (the load set of worst_case / expected)."),

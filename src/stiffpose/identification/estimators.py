@@ -18,8 +18,6 @@ residual variance.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 
 from stiffpose.checks import check_positive
@@ -27,6 +25,7 @@ from stiffpose.errors import InputError
 from stiffpose.status import Status
 from stiffpose.identification.io import Measurements
 from stiffpose.identification.model import observation_matrix
+from stiffpose.identification.result import IdentificationResult, identified_robot  # noqa: F401 (public here too)
 from stiffpose.identification.solvers import (QP_SOLVERS, RANK_RCOND, full_covariance, gcv_lambda, solve_bounded_ls,
                                              svd_covariance)
 
@@ -39,116 +38,11 @@ IDENTIFIABLE_REL = 0.5
 #: a joint whose unit vector has more than this norm in the null space of B̃ is unidentifiable
 NULL_LEAK = 1e-3
 
-
-@dataclass(frozen=True, eq=False)
-class IdentificationResult:
-    """Identified joint stiffness.
-
-    stiffness : (n,) [N·m/rad] (may be negative or inf for ``mp``);
-    ci : (n, 2) 95 % interval [N·m/rad]; identifiable : (n,) bool;
-    condition_number : of the scaled B̃; residual_rms : RMS of the weighted
-    residuals (≈ 1 when the model and σ are right); residual_rms_m : RMS of
-    the translational residuals [m]; method, solver, status ("optimal",
-    "ill-posed" when a joint is unidentifiable, "fallback" when the second
-    solver answered); lam : the ridge λ (None otherwise); notes : messages;
-    rank : numerical rank of the scaled B̃ (relative tolerance :data:`RANK_RCOND`);
-    covariance : (n, n) of the estimated *compliances* x = 1/k [(rad/(N·m))²] — the same model as the
-    intervals (delta method: Var(k_j) ≈ k_j⁴ Var(x_j)); joints held at the prior (bounded, ridge) have
-    0 there (no data speak about them), joints the data cannot see inf; robot : the model identified
-    (for :func:`~stiffpose.identification.uncertainty.deflection_interval`).
-
-    A joint the data cannot see (its unit vector has a share of the null
-    space of B̃, e.g. J6 when every force passes through the J6 axis and no
-    torque is applied) is never reported as an estimate: ``identifiable`` is
-    False, ``stiffness`` is NaN for ``mp`` / ``wls`` and the prior for
-    ``bounded`` / ``ridge``, and its interval is ``[0, inf]`` or the bounds.
-    """
-
-    stiffness: np.ndarray
-    ci: np.ndarray
-    identifiable: np.ndarray
-    condition_number: float
-    residual_rms: float
-    residual_rms_m: float
-    method: str
-    solver: str
-    status: Status
-    lam: float | None = None
-    notes: tuple = field(default=())
-    rank: int = -1
-    covariance: np.ndarray | None = None
-    robot: object = None
-
-    def to_robot(self, robot=None, source: str | None = None, prior_sd: float | None = None):
-        """The robot with this estimate as its stiffness and ``covariance`` as its
-        ``compliance_covariance``, ready for planning (the ``upper_bound`` objective, the job's
-        deflection intervals).  ``robot`` defaults to the one identified (pass e.g. a cell's robot,
-        with its base and tool: stiffness and covariance do not depend on them).
-
-        Refuses (InputError) an estimate that is not a usable stiffness: a joint the data cannot see
-        (NaN, or unbounded variance), or a non-positive / infinite value (``mp``).  A joint held at the
-        prior (``bounded``, ``ridge``, not identifiable) has no variance from the data; it is refused
-        too unless ``prior_sd`` says how far to trust the prior: its compliance then gets the standard
-        deviation ``prior_sd · x`` (e.g. 0.3 for ±30 %), uncorrelated with the others.
-
-        >>> import stiffpose as sp
-        >>> r = sp.load_robot("fanuc_m10ia")
-        >>> meas = sp.simulate_measurements(r, sp.thesis_postures(r), [100, -80, -300, 5, -4, 3], noise="tracker", rng=0)
-        >>> ri = sp.identify(meas, r, method="bounded").to_robot()
-        >>> ri.compliance_covariance.shape, ri.stiffness_source
-        ((6, 6), 'identified (bounded)')
-        """
-        robot = self.robot if robot is None else robot
-        if robot is None:
-            raise InputError("to_robot: give robot= (this result does not carry its model)")
-        if self.covariance is None:
-            raise InputError(f"to_robot: the {self.method} estimate has no covariance")
-        return identified_robot(robot, self.stiffness, self.identifiable, self.covariance, self.method,
-                                prior_sd, source)
-
-    def to_dict(self) -> dict:
-        return {"method": self.method, "solver": self.solver, "status": self.status.value,
-                "stiffness": self.stiffness, "ci": self.ci, "identifiable": self.identifiable,
-                "condition_number": self.condition_number, "residual_rms": self.residual_rms,
-                "residual_rms_m": self.residual_rms_m, "lambda": self.lam, "rank": self.rank,
-                "notes": list(self.notes),
-                "covariance_compliance": self.covariance, "units": {"stiffness": "N·m/rad", "ci": "N·m/rad",
-                                                                    "covariance_compliance": "(rad/(N·m))^2"}}
-
-
-def identified_robot(robot, stiffness, identifiable, covariance, method: str, prior_sd=None, source=None,
-                     where: str = "to_robot"):
-    """``robot`` with an identified stiffness ``(n,)`` and compliance covariance ``(n, n)`` (the checks of
-    :meth:`IdentificationResult.to_robot`; ``where`` starts the messages)."""
-    k = np.asarray(stiffness, float)
-    S = np.asarray(covariance, float)
-    bad = ~(np.isfinite(k) & (k > 0)) | ~np.isfinite(np.diag(S))
-    held = ~np.asarray(identifiable, bool) & ~bad
-    if bad.any():
-        names = ", ".join(robot.joint_names[j] for j in np.flatnonzero(bad))
-        raise InputError(f"{where}: the {method} estimate is not a usable stiffness for {names} "
-                         f"(not identified, non-positive or unbounded): use method 'bounded', or "
-                         f"measure loads that excite these joints")
-    if held.any():
-        names = ", ".join(robot.joint_names[j] for j in np.flatnonzero(held))
-        if prior_sd is None:
-            raise InputError(f"{where}: {names} not identified (held at the prior, no variance from the data): "
-                             f"give prior_sd (the prior's relative standard deviation, e.g. 0.3)")
-        if not (np.isfinite(prior_sd) and prior_sd >= 0):
-            raise InputError(f"{where}: prior_sd: expected a relative standard deviation ≥ 0, got {prior_sd!r}")
-        S = S.copy()
-        S[held, :] = 0.0
-        S[:, held] = 0.0
-        S[held, held] = (prior_sd / k[held]) ** 2
-    return robot.with_stiffness(k, source or f"identified ({method})", covariance=S)
-
-
 def _weights(meas: Measurements) -> tuple[np.ndarray, bool]:
     if meas.sigma is not None:
         return 1.0 / meas.sigma.reshape(-1), True
     s = np.array([DEFAULT_SIGMA[0]] * 3 + [DEFAULT_SIGMA[1]] * 3)[: meas.rows]
     return np.tile(1.0 / s, meas.m), False
-
 
 def excitation(Bt: np.ndarray, rcond: float = RANK_RCOND):
     """Rank of the scaled observation matrix and each joint's share of its null space.
@@ -172,7 +66,6 @@ def excitation(Bt: np.ndarray, rcond: float = RANK_RCOND):
     seen = (Vt[:rank] ** 2).sum(axis=0)
     return rank, np.sqrt(np.clip(1.0 - seen, 0.0, 1.0))
 
-
 def _bootstrap_ci(A, meas, w, xp, kp, method, lam, lo, hi, reps, g):
     """Percentile 95 % intervals on k from pose-resampled re-solves."""
     m, rows, n = A.shape
@@ -186,13 +79,11 @@ def _bootstrap_ci(A, meas, w, xp, kp, method, lam, lo, hi, reps, g):
         ks[b] = kp / z
     return np.stack([np.quantile(ks, 0.025, axis=0), np.quantile(ks, 0.975, axis=0)], axis=-1)
 
-
 def _s2(Bt, ct) -> float:
     """Residual variance of the weighted least-squares fit (for unknown σ)."""
     z = np.linalg.lstsq(Bt, ct, rcond=None)[0]
     r = Bt @ z - ct
     return float(r @ r) / max(Bt.shape[0] - Bt.shape[1], 1)
-
 
 def _k_interval(x, var, z95=Z95):
     """95 % interval on k = 1/x from an interval on x."""
@@ -202,7 +93,6 @@ def _k_interval(x, var, z95=Z95):
         k_lo = np.where(xh > 0, 1.0 / xh, np.nan)
         k_hi = np.where(xl > 0, 1.0 / xl, np.inf)
     return np.stack([k_lo, k_hi], axis=-1)
-
 
 def identify(meas: Measurements, robot, method: str = "bounded", prior=None,
              bounds=(1e-3, 1e3), lam: float | None = None, bootstrap: int = 0,

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from stiffpose import kinematics as kin
-from stiffpose.checks import check_transform
+from stiffpose.checks import check_covariance, check_transform
 from stiffpose.errors import InputError
 
 
@@ -106,7 +106,8 @@ class Robot:
                     raise InputError(f"{where}: {key}: expected {n} finite positive values, got {v.tolist()}")
                 object.__setattr__(self, key, v)
         if self.compliance_covariance is not None:
-            object.__setattr__(self, "compliance_covariance", _covariance(self.compliance_covariance, n, where))
+            object.__setattr__(self, "compliance_covariance", _frozen(check_covariance(
+                self.compliance_covariance, f"{where}: compliance_covariance", n)))
             if self.stiffness is None:
                 raise InputError(f"{where}: compliance_covariance without stiffness")
         object.__setattr__(self, "lower", lo)
@@ -300,18 +301,6 @@ class Robot:
             raise InputError(f"robot {self.name!r} has no joint stiffness: give [stiffness] in its "
                              f"robot file or pass k=…")
         return self.stiffness
-
-
-def _covariance(S, n: int, where: str) -> np.ndarray:
-    """A checked, read-only compliance covariance ``(n, n)``."""
-    S = np.array(S, dtype=float)
-    if S.shape != (n, n) or not np.all(np.isfinite(S)):
-        raise InputError(f"{where}: compliance_covariance: expected a finite {n} × {n} matrix, got shape {S.shape}"
-                         + ("" if S.shape != (n, n) else " with non-finite entries (a joint the data cannot see)"))
-    scale = max(float(np.abs(S).max()), 1e-300)
-    if np.abs(S - S.T).max() > 1e-9 * scale or np.linalg.eigvalsh(0.5 * (S + S.T))[0] < -1e-9 * scale:
-        raise InputError(f"{where}: compliance_covariance: expected a symmetric positive semidefinite matrix")
-    return _frozen(0.5 * (S + S.T))
 
 
 def _frozen(a) -> np.ndarray:
