@@ -267,7 +267,26 @@ def upper_bound_study():
     }
 
 
-GROUPS = {"upper_bound_study": upper_bound_study, "drill_job": drill_job, "robust_study": robust_study, "deflection_interval": deflection_interval_study, "drill_posture": drill_posture, "tilt_cone": tilt_cone, "placement": placement, "zones": zones,
+def design_study():
+    """docs/identification.md: D- against V-optimal tests for the bundled job."""
+    from design import study
+    s = study()
+    doc = "docs/identification.md"
+    um = lambda v: f"{v * 1e6:.3f} µm"                                 # noqa: E731
+    dv, dd = s["V"]["predicted_sd"].mean(), s["D"]["predicted_sd"].mean()
+    vs, ds, rr = s["V"]["sampled_sd"].mean(), s["D"]["sampled_sd"].mean(), s["random"]["predicted_sd_mean"]
+    gain = 1 - dv / dd
+    return {
+        "V predicted": (float(dv), 1e-4, doc, f"| V-optimal for the job | {um(dv)} |"),
+        "V sampled": (float(vs), 1e-4, doc, f"{um(vs)} |\n| D-optimal"),
+        "D predicted": (float(dd), 1e-4, doc, f"| D-optimal | {um(dd)} |"),
+        "D sampled": (float(ds), 1e-4, doc, f"{um(ds)} |\n| 15 at random"),
+        "random": (float(rr), 1e-4, doc, f"(median of 20 draws) | {um(rr)} |"),
+        "V gain": (float(gain), 1e-2, doc, f"{100 * gain:.1f} % better than D"),
+    }
+
+
+GROUPS = {"design_study": design_study, "upper_bound_study": upper_bound_study, "drill_job": drill_job, "robust_study": robust_study, "deflection_interval": deflection_interval_study, "drill_posture": drill_posture, "tilt_cone": tilt_cone, "placement": placement, "zones": zones,
           "free_axis_study": free_axis_study, "identification_study": identification_study,
           "consistency": consistency}
 

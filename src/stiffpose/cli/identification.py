@@ -80,8 +80,16 @@ def design(robot: str = ROBOT, tip: Optional[str] = TIP, package_path: Optional[
            m: int = typer.Option(20, "--tests", help="How many tests to choose."),
            wrench: str = typer.Option("0,0,-60,0,0,0", help="Load of the default candidates [N, N·m]."),
            stiffness: Optional[str] = STIFFNESS,
+           sigma: str = typer.Option("1e-4,1e-3", help="Measurement σ: translation [m], rotation [rad]."),
+           criterion: str = typer.Option("D", help="D (best-determined compliances) | V (least predicted-deflection "
+                                                   "variance at the --targets or --job postures)"),
+           targets: Optional[Path] = typer.Option(None, help="Target postures for V: a CSV of q1..qn [rad] and "
+                                                             "fx..mz [N, N·m] (the loads they will carry)."),
+           job: Optional[Path] = typer.Option(None, help="Or a job problem file: its planned holes' postures and "
+                                                         "drilling loads are the targets (the job is planned first)."),
            json: bool = JSON, out_dir_: Optional[str] = OUT):
-    """Choose the most informative tests (D-optimal) from candidate poses and loads."""
+    """Choose the most informative tests from candidate poses and loads: D-optimal, or V-optimal for
+    the predictions at a job's (or any) target postures."""
     from stiffpose.identification import design_experiment, thesis_postures
     from stiffpose.identification.io import read_postures
     from stiffpose.problems.common import kv_table
@@ -98,9 +106,41 @@ def design(robot: str = ROBOT, tip: Optional[str] = TIP, package_path: Optional[
         w = np.tile(parse_vec(wrench, 6, "--wrench"), (len(q), 1))
     if m > len(q):
         raise InputError(f"--tests: {m} tests asked, only {len(q)} candidates")
-    d = design_experiment(r, (q, w), m)
-    emit({"robot": r.name, "candidates": len(q), **d.to_dict(), "units": {"q": "rad", "wrench": "N, N*m"}},
-         json, folder)
+    if targets is not None and job is not None:
+        raise InputError("--targets and --job: give one of them")
+    tg, tr = None, None
+    if targets is not None:
+        tq, tw = read_postures(targets, r.n)
+        if tw is None:
+            raise InputError(f"{targets}: targets need their loads fx..mz [N, N·m]")
+        tg = (tq, tw)
+    elif job is not None:
+        *tg, tr = _job_targets(job, r)
+    sig = parse_vec(sigma, 2, "--sigma")
+    if np.any(sig <= 0):
+        raise InputError(f"--sigma: expected two positive values, got {sigma!r}")
+    d = design_experiment(r, (q, w), m, sigma=tuple(sig), criterion=criterion.upper(), targets=tg, target_robot=tr)
+    emit({"robot": r.name, "candidates": len(q), **d.to_dict(),
+          "units": {"q": "rad", "wrench": "N, N*m", "target_sd_m": "m"}}, json, folder)
     if not json:
-        out.print(kv_table(f"{r.name}: D-optimal design, {m} of {len(q)} candidates",
-                           [("chosen rows", " ".join(str(i + 1) for i in d.index)), ("log det", f"{d.logdet:.3f}")]))
+        rows = [("chosen rows", " ".join(str(i + 1) for i in d.index)), ("log det", f"{d.logdet:.3f}")]
+        if d.target_sd is not None:
+            rows.append(("predicted σ of ‖δp‖ at the targets [µm], mean / max",
+                         f"{d.target_sd.mean() * 1e6:.4f} / {d.target_sd.max() * 1e6:.4f}"))
+        out.print(kv_table(f"{r.name}: {d.criterion}-optimal design, {m} of {len(q)} candidates", rows))
+
+
+def _job_targets(path: Path, robot):
+    """The planned job's surface postures and drilling wrenches (world) as design targets."""
+    from stiffpose.problems import load_problem
+    job = load_problem(path)
+    if getattr(job, "KIND", "") != "job":
+        raise InputError(f"--job {path}: a {getattr(job, 'KIND', '?')} problem, expected kind = \"job\"")
+    if job.scenario.robot.name != robot.name:
+        raise InputError(f"--job {path}: its robot is {job.scenario.robot.name!r}, --robot is {robot.name!r}")
+    res = job.solve()
+    if res.plan is None:
+        raise InputError(f"--job {path}: the job has no plan ({res.reason})")
+    rj = job.scenario.robot                  # with the cell's base and tool: δp at the job's TCP
+    q = np.stack([h.q for h in res.plan.holes])
+    return q, np.stack([h.hole.wrench(rj.fk(h.q)[:3, 2]) for h in res.plan.holes]), rj
