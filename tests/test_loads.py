@@ -94,3 +94,67 @@ def test_load_set_inputs_are_checked():
     assert h.load_set == "polytope" and h.loads.shape == (2, 6)
     with pytest.raises(sp.InputError, match="did you mean 'lateral'"):
         hole_from_table({"point": [0.9, 0, 0.5], "latreal": 0.1, "thrust": 1}, "p.toml: holes[0]")
+
+
+def test_ball_worst_against_sampling_the_sphere_and_the_disc():
+    """max ‖a + B u‖ over the unit ball: never below 200,000 sampled sphere points and within 4e-5 of
+    the best; equal to the disc's exact maximum when B has two columns; the hard case closed-form."""
+    from stiffpose.analysis.loads import ball_worst, disc_worst
+    g = np.random.default_rng(0)
+    a = g.normal(size=(60, 3))
+    B = g.normal(size=(60, 3, 3)) * g.uniform(0, 3, (60, 1, 1))
+    U = g.normal(size=(200000, 3))
+    U /= np.linalg.norm(U, axis=1, keepdims=True)
+    w = ball_worst(a, B)
+    bf = np.array([np.linalg.norm(a[i] + U @ B[i].T, axis=1).max() for i in range(60)])
+    assert np.all(bf <= w * (1 + 1e-12)) and np.all(bf >= w * (1 - 4e-5))
+    assert np.allclose(ball_worst(a, B[..., :2]), disc_worst(a, B[..., :2]), rtol=1e-12)
+    assert ball_worst(np.array([1.0, 0, 0]), np.diag([0.0, 2.0, 2.0])) == pytest.approx(5 ** 0.5, rel=1e-14)
+
+
+def test_ellipsoid_objectives_match_sampled_forces():
+    """worst_case and expected over an ellipsoid of forces (world), against sampling ‖δp‖ through
+    sp.deflection at forces E u added to the nominal wrench."""
+    from stiffpose.analysis.objectives import predicted_objective
+    r = sp.load_robot("fanuc_m10ia")
+    q = np.array([0.1, 0.3, -0.2, 0.0, -1.1, 0.4])
+    d = r.fk(q)[:3, 2]
+    E = np.array([[40.0, 5, 0], [0, 10, 0], [0, 3, 25]])
+    h = sp.Hole(r.fk(q)[:3, 3], d, thrust=250.0, torque=3.0, ellipsoid=E)
+    assert h.load_set == "ellipsoid"
+    w0 = h.wrench(d)
+    g = np.random.default_rng(1)
+    U = g.normal(size=(100000, 3))
+    U /= np.linalg.norm(U, axis=1, keepdims=True)
+    W = np.tile(w0, (len(U), 1))
+    W[:, :3] += U @ E.T
+    dp = np.linalg.norm(sp.deflection(r, np.broadcast_to(q, (len(U), 6)), W)[:, :3], axis=1)
+    worst = float(predicted_objective(r, q, d, w0, "worst_case", h)[0])
+    rms = float(predicted_objective(r, q, d, w0, "expected", h)[0])
+    assert dp.max() <= worst * (1 + 1e-12) and dp.max() >= worst * (1 - 1e-4)
+    assert rms == pytest.approx(np.sqrt(np.mean(dp ** 2)), rel=3e-3)
+    with pytest.raises(sp.InputError, match="one load set"):
+        sp.Hole([1, 0, 0.5], d, lateral=0.1, ellipsoid=E)
+    with pytest.raises(sp.InputError, match="3 × 3"):
+        sp.Hole([1, 0, 0.5], d, ellipsoid=np.eye(2))
+
+
+def test_ellipsoid_plan_never_worse_than_the_nominal_optimum(tmp_path):
+    """Free axis with an ellipsoid set: the robust plan is verified, its worst case no worse than the
+    nominal optimum's; a TOML hole's `ellipsoid` lists the semi-axes as rows."""
+    from stiffpose.analysis.objectives import predicted_objective
+    from stiffpose.planning.holes import hole_from_table
+    r = sp.load_robot("fanuc_m10ia")
+    scene = sp.scenario.thesis_scene(r)
+    E = np.array([[60.0, 0, 0], [0, 15, 0], [0, 0, 10]])
+    h = sp.Hole([1.0, 0.2, 0.4], None, thrust=250.0, torque=3.0, ellipsoid=E)
+    rob = sp.plan_posture(scene, h, "worst_case")
+    nom = sp.plan_posture(scene, sp.Hole(h.point, None, thrust=250.0, torque=3.0), "norm")
+    assert rob.status.answered and nom.status.answered
+    w_nom = float(predicted_objective(r, nom.q, nom.axis, h.wrench(nom.axis), "worst_case", h)[0])
+    assert rob.objective <= w_nom * (1 + 1e-9)
+    t = hole_from_table({"point": [1.0, 0.2, 0.4], "thrust": 250, "ellipsoid": [[60, 0, 0], [0, 15, 0], [0, 0, 10]]},
+                        "p.toml: holes[0]")
+    assert np.array_equal(t.ellipsoid, E.T)
+    with pytest.raises(sp.InputError, match=r"holes\[0\].ellipsoid"):
+        hole_from_table({"point": [1, 0, 0], "thrust": 1, "ellipsoid": [[1, 0, 0]]}, "p.toml: holes[0]")

@@ -52,6 +52,9 @@ def deflection_objective(dt, d, wrench_world, C=None, objective: str = "norm", h
         if kind == "disc":
             a, B = loads.disc_terms(C[..., :3, :], wrench_world, d, hole.lateral * hole.thrust)
             return loads.disc_worst(a, B) if objective == "worst_case" else loads.disc_rms(a, B)
+        if kind == "ellipsoid":
+            a, B = loads.ellipsoid_terms(C[..., :3, :], wrench_world, hole.ellipsoid)
+            return loads.ball_worst(a, B) if objective == "worst_case" else loads.ball_rms(a, B)
         s = np.linalg.eigvalsh(0.5 * (C[..., :3, :3] + np.swapaxes(C[..., :3, :3], -1, -2)))[..., -1]
         return np.linalg.norm(wrench_world[..., :3], axis=-1) * s
     if objective == "upper_bound":

@@ -25,7 +25,9 @@ class Hole:
     depth) and diameter [m] (reported) — optional, > 0.  The load *set* (docs/method.md §11, used by
     the ``worst_case`` and ``expected`` objectives): ``lateral`` — a lateral force of up to
     ``lateral · thrust`` in any direction perpendicular to the axis (a fraction, 0 … 1) — or ``loads``
-    ``(m, 6)`` [N, N·m, world axes], the vertices of a polytope of wrenches (cutting-force vertices).
+    ``(m, 6)`` [N, N·m, world axes], the vertices of a polytope of wrenches (cutting-force vertices) — or
+    ``ellipsoid`` ``(3, 3)`` [N, world axes]: a force ``E u``, ``‖u‖ ≤ 1``, added to the nominal load
+    (E's columns are the semi-axes; e.g. ``np.diag([40, 10, 25])``).
 
     >>> (Hole([0.8, 0.0, 0.56], [0, 0, -1], thrust=300.0).wrench([0, 0, -1.0]) + 0.0).tolist()
     [0.0, 0.0, 300.0, 0.0, 0.0, 0.0]
@@ -40,6 +42,7 @@ class Hole:
     diameter: float | None = None
     lateral: float = 0.0
     loads: np.ndarray | None = None
+    ellipsoid: np.ndarray | None = None
 
     def __post_init__(self):
         tag = f"hole {self.name!r}: " if self.name else "hole: "
@@ -87,6 +90,17 @@ class Hole:
             L = L.copy()
             L.setflags(write=False)
             object.__setattr__(self, "loads", L)
+        if self.ellipsoid is not None:
+            E = check_array(self.ellipsoid, tag + "ellipsoid")
+            if E.shape != (3, 3):
+                raise InputError(f"{tag}ellipsoid: expected a 3 × 3 matrix of force semi-axes [N], got shape {E.shape}")
+            if np.abs(E).max() > MAX_LOAD:
+                raise InputError(f"{tag}ellipsoid: expected at most {MAX_LOAD:g} N")
+            if self.lateral or self.loads is not None:
+                raise InputError(f"{tag}: give one load set: lateral, loads or ellipsoid")
+            E = E.copy()
+            E.setflags(write=False)
+            object.__setattr__(self, "ellipsoid", E)
         if np.abs(p).max() > MAX_REACH:
             raise InputError(f"{tag}point: {p.tolist()} is more than {MAX_REACH:g} m from the origin; not a cell")
 
@@ -103,11 +117,16 @@ class Hole:
             d["lateral"] = self.lateral
         if self.loads is not None:
             d["loads"] = {"wrenches": self.loads, "units": "N, N·m, world axes"}
+        if self.ellipsoid is not None:
+            d["ellipsoid"] = {"semi_axes": self.ellipsoid, "units": "N, world axes (columns)"}
         return d
 
     @property
     def load_set(self) -> str | None:
-        """"disc" (a lateral force bound), "polytope" (listed wrenches) or None (the nominal load only)."""
+        """"disc" (a lateral force bound), "polytope" (listed wrenches), "ellipsoid" or None (the nominal
+        load only)."""
+        if self.ellipsoid is not None:
+            return "ellipsoid"
         return "polytope" if self.loads is not None else ("disc" if self.lateral > 0 else None)
 
 

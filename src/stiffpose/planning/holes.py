@@ -19,7 +19,7 @@ from stiffpose.io import schema
 from stiffpose.io.csvfile import number, read_table
 from stiffpose.planning.posture import Hole
 
-HOLE_KEYS = ("point", "axis", "thrust", "torque", "name", "depth", "diameter", "lateral", "loads")
+HOLE_KEYS = ("point", "axis", "thrust", "torque", "name", "depth", "diameter", "lateral", "loads", "ellipsoid")
 CSV_COLUMNS = MappingProxyType({"name": None, "x": "length", "y": "length", "z": "length", "nx": None, "ny": None,
                                 "nz": None, "thrust": "force", "torque": "torque", "depth": "length",
                                 "diameter": "length", "lateral": None})
@@ -57,6 +57,13 @@ def hole_from_table(t: dict, where: str, defaults: dict | None = None, lu: float
             if not isinstance(L, list) or not L:
                 raise InputError(f"{where}.loads: expected a list of wrenches [fx, fy, fz, mx, my, mz] (N, N·m, world)")
             extra["loads"] = np.stack([schema.numbers({"w": w}, "w", f"{where}.loads[{i}]", 6) for i, w in enumerate(L)])
+        if "ellipsoid" in t:
+            E = t["ellipsoid"]
+            if not isinstance(E, list) or len(E) != 3:
+                raise InputError(f"{where}.ellipsoid: expected 3 semi-axes [[fx, fy, fz], …] (N, world)")
+            # the file lists the semi-axes as rows; the Hole takes them as E's columns
+            extra["ellipsoid"] = np.stack([schema.numbers({"e": e}, "e", f"{where}.ellipsoid[{i}]", 3)
+                                           for i, e in enumerate(E)]).T
         return Hole(schema.numbers(t, "point", where, 3) * lu, axis, thrust=_thrust(thrust, defaults, where),
                     torque=torque, name=schema.string(t, "name", where, name), **extra)
     except InputError as exc:

@@ -240,7 +240,8 @@ def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0
     robust = objective in ("worst_case", "expected") and hole.load_set is not None
     # the NLP's objective: a disc's expected (exact) or worst case (its smooth stand-in, the expected
     # square; the exact worst case decides), nominal ones as they are; polytopes are not refined
-    nlp_objective = ("expected_disc" if robust else "norm" if objective == "expected" else objective)
+    nlp_objective = ({"disc": "expected_disc", "ellipsoid": "expected_ellipsoid"}.get(hole.load_set)
+                     if robust else "norm" if objective == "expected" else objective)
     if refine and can_improve and not (robust and hole.load_set == "polytope"):
         from stiffpose.planning.refine import refine as ipopt
         axis_t = n_ref if hole.axis is not None else np.zeros(3)
@@ -248,7 +249,7 @@ def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0
         starts = [(obj, di, s, q)] + [st for st in refine_seeds(sr, best_free_at, REFINE_STARTS) if st[1:3] != (di, s)]
         for o0, d0, s0, q0 in starts[:REFINE_STARTS]:
             qr, st = ipopt(robot, q0, hole.point, axis_t, ct, hole.thrust, hole.torque, nlp_objective,
-                           scene.singularity, hole.lateral)
+                           scene.singularity, hole.lateral, hole.ellipsoid)
             if qr is None:
                 rstatus = rstatus or st
                 continue
@@ -264,8 +265,8 @@ def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0
     if (robust or objective == "upper_bound") and refine:
         # the nominal optimum is a candidate too: a robust posture must never be worse under the set
         # (or its upper bound) than the posture planned for the nominal load alone
-        nom = plan_posture(scene, replace(hole, lateral=0.0, loads=None), "norm", tilt_deg, gamma_step_deg,
-                           refine, direction_step_deg, baselines=False)
+        nom = plan_posture(scene, replace(hole, lateral=0.0, loads=None, ellipsoid=None), "norm", tilt_deg,
+                           gamma_step_deg, refine, direction_step_deg, baselines=False)
         if nom.status.answered:
             o_n = float(predicted_objective(robot, nom.q, nom.axis, hole.wrench(nom.axis), objective, hole)[0])
             if o_n < obj * (1 - 1e-9):

@@ -54,8 +54,9 @@ def _build(robot, objective: str):
     thread (an ``nlpsol`` is not safe to call from two threads at once)."""
     import casadi as ca
     q = ca.SX.sym("q", robot.n)
-    par = ca.SX.sym("par", 3 + 3 + 1 + 2 + 1)       # p, n, cos_tilt, F, M, lateral fraction ρ
+    par = ca.SX.sym("par", 3 + 3 + 1 + 2 + 1 + 9)   # p, n, cos_tilt, F, M, lateral fraction ρ, ellipsoid E
     p_t, n, ct, F, M, rho = par[0:3], par[3:6], par[6], par[7], par[8], par[9]
+    E = ca.reshape(par[10:19], 3, 3)                 # column-major: E's columns are par[10:13], …
     p, d, J, ps = _chain_expr(robot, q)
     k = robot.require_stiffness()
     w = ca.vertcat(-F * d, -M * d)
@@ -73,6 +74,12 @@ def _build(robot, objective: str):
         Cff = (Jt / ca.repmat(ca.DM(k).T, 3, 1)) @ Jt.T
         P = ca.DM.eye(3) - d @ d.T
         f = ca.sumsqr(dp) + 0.5 * (rho * F) ** 2 * ca.trace(Cff @ P @ Cff.T)
+    elif objective == "expected_ellipsoid":
+        # E‖δp_0 + C_ff E u‖² for u uniform on the unit sphere: ‖δp_0‖² + ⅓ ‖C_ff E‖_F² (the worst
+        # case's smooth stand-in too)
+        Jt = J[:3, :]
+        Cff = (Jt / ca.repmat(ca.DM(k).T, 3, 1)) @ Jt.T
+        f = ca.sumsqr(dp) + ca.sumsqr(Cff @ E) / 3.0
     elif objective == "upper_bound":
         # (‖δp‖ + z σ)², σ² = gᵀ S g, g = Aᵀ δp / ‖δp‖, A = J_t diag(τ) (objectives.deflection_spread)
         from stiffpose.analysis.objectives import Z_UPPER
@@ -100,10 +107,11 @@ def _build(robot, objective: str):
     return ca.nlpsol("posture", "ipopt", nlp, opts)
 
 
-def refine(robot, q0, point, axis, cos_tilt, thrust, torque, objective, limits, lateral: float = 0.0):
+def refine(robot, q0, point, axis, cos_tilt, thrust, torque, objective, limits, lateral: float = 0.0,
+           ellipsoid=None):
     """IPOPT from ``q0``; returns ``(q, status)`` (q None if the solver did not succeed).  ``objective``
-    "norm", "lateral", "worst_case", "upper_bound" or "expected_disc" (with the lateral fraction
-    ``lateral``)."""
+    "norm", "lateral", "worst_case", "upper_bound", "expected_disc" (with the lateral fraction
+    ``lateral``) or "expected_ellipsoid" (``ellipsoid (3, 3)`` [N], world)."""
     solver = _build(robot, objective)
     lo, hi = robot.lower.copy(), robot.upper.copy()
     s5 = np.sin(np.deg2rad(limits.wrist_deg))
@@ -113,7 +121,8 @@ def refine(robot, q0, point, axis, cos_tilt, thrust, torque, objective, limits, 
     lo[4] = max(lo[4], k * np.pi)
     hi[4] = min(hi[4], (k + 1) * np.pi)
     ce = np.cos(np.deg2rad(limits.elbow_deg))
-    par = np.concatenate([point, axis, [cos_tilt, thrust, torque, lateral]])
+    E = np.zeros((3, 3)) if ellipsoid is None else np.asarray(ellipsoid, float)
+    par = np.concatenate([point, axis, [cos_tilt, thrust, torque, lateral], E.ravel(order="F")])
     eps = 1e-9        # IPOPT may violate inequalities by ~1e-11: aim strictly inside them
     lbg = np.concatenate([np.zeros(3), [eps], [limits.shoulder_m ** 2 + eps], [-ce + eps], [s5 ** 2 + eps]])
     ubg = np.concatenate([np.zeros(3), [np.inf], [np.inf], [ce - eps], [np.inf]])
