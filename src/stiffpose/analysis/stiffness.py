@@ -7,6 +7,9 @@ the tool at the TCP, world axes; deflection twist ``dt = [dp; dr]``.
 * with the complementary stiffness ``K_X = [∂Jᵀ/∂q_1 · w, …]`` (eq. 7-7):
   ``dt = J (K − K_X)⁻¹ Jᵀ w``;
 * ground truth: the nonlinear static equilibrium ``K δθ = J(q + δθ)ᵀ w``.
+
+A robot with compliant links (``robot.links``, :mod:`stiffpose.analysis.links`) adds
+``Σ_l G_l C_l G_lᵀ`` to C, and its equilibrium and ``K_X`` take the links' virtual joints too.
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from stiffpose import kinematics as kin
+from stiffpose.analysis.links import complementary_deflection, link_equilibrium, link_term
 from stiffpose.checks import check_array, check_positive
 from stiffpose.errors import SolverError
 from stiffpose.frames import pose_error
@@ -41,7 +45,8 @@ def compliance(robot, q, k=None) -> np.ndarray:
     q = check_array(q, "q", (robot.n,))
     kk = _k(robot, k)
     J = robot.jacobian(q)
-    return (J / kk[..., None, :]) @ np.swapaxes(J, -1, -2)
+    C = (J / kk[..., None, :]) @ np.swapaxes(J, -1, -2)
+    return C + link_term(robot, q) if robot.links else C
 
 
 def jacobian_derivative(robot, q):
@@ -103,10 +108,13 @@ def deflection(robot, q, wrench, k=None, complementary: bool = False) -> np.ndar
     q = check_array(q, "q", (robot.n,))
     w = check_array(wrench, "wrench", (6,))
     kk = _k(robot, k)
+    if robot.links and complementary:
+        return _with_links(robot, q, w, kk, complementary_deflection)
     J = robot.jacobian(q)
     tau = np.einsum("...ai,...a->...i", J, w)
     if not complementary:
-        return np.einsum("...ai,...i->...a", J, tau / kk)
+        dt = np.einsum("...ai,...i->...a", J, tau / kk)
+        return dt + np.einsum("...ab,...b->...a", link_term(robot, q), w) if robot.links else dt
     K = np.diag(kk) - complementary_stiffness(robot, q, w)
     dth = np.linalg.solve(K, tau[..., None])[..., 0]
     return np.einsum("...ai,...i->...a", J, dth)
@@ -144,6 +152,8 @@ def equilibrium(robot, q, wrench, k=None, tol: float = 1e-12, max_iter: int = 50
     w = check_array(wrench, "wrench", (6,))
     kk = _k(robot, k)
     q, w = np.broadcast_arrays(q, np.broadcast_to(w, q.shape[:-1] + (6,)))
+    if robot.links:
+        return _link_equilibrium_batch(robot, q, w, kk, tol, max_iter)
     dth = np.zeros_like(q)
     scale = np.maximum(np.abs(np.einsum("...ai,...a->...i", robot.jacobian(q), w)).max(), 1e-300)
     for it in range(1, max_iter + 1):
@@ -159,3 +169,22 @@ def equilibrium(robot, q, wrench, k=None, tol: float = 1e-12, max_iter: int = 50
                           f"(residual {np.abs(res).max():.3e} N·m)")
     dt = pose_error(robot.fk(q + dth), robot.fk(q))
     return Equilibrium(dth, dt, it, np.linalg.norm(res, axis=-1))
+
+
+def _with_links(robot, q, w, kk, fn):
+    """``fn(robot, q, w)`` per posture (the link models are per posture), stacked."""
+    r = robot.with_stiffness(kk, robot.stiffness_source)
+    q, w = np.broadcast_arrays(q, np.broadcast_to(w, q.shape[:-1] + (6,)))
+    out = [fn(r, a, b) for a, b in zip(q.reshape(-1, robot.n), w.reshape(-1, 6))]
+    return np.array(out).reshape(q.shape[:-1] + (6,))
+
+
+def _link_equilibrium_batch(robot, q, w, kk, tol, max_iter) -> Equilibrium:
+    r = robot.with_stiffness(kk, robot.stiffness_source)
+    sols = [link_equilibrium(r, a, b, tol=max(tol, 1e-14), max_iter=max(max_iter, 100))
+            for a, b in zip(q.reshape(-1, robot.n), w.reshape(-1, 6))]
+    n = robot.n
+    dth = np.array([s[:n] for s, _, _ in sols]).reshape(q.shape)
+    dt = np.array([d for _, d, _ in sols]).reshape(q.shape[:-1] + (6,))
+    its = max(i for _, _, i in sols)
+    return Equilibrium(dth, dt, its, np.zeros(q.shape[:-1]))

@@ -9,7 +9,6 @@ revolute joints, parsed with the standard library).
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from pathlib import Path
 
 import numpy as np
 
@@ -18,21 +17,7 @@ from stiffpose.checks import check_covariance, check_transform
 from stiffpose.errors import InputError
 
 
-# --------------------------------------------------------------------------- the model
-@dataclass(frozen=True, eq=False)
-class Mesh:
-    """A collision mesh rigidly attached to a body of the chain.
-
-    ``body`` is 0 for the base, i ≥ 1 for the body joint i moves;
-    ``T_body_mesh`` places the mesh in that body's frame (see
-    :func:`stiffpose.kinematics.chain_frames`).
-    """
-
-    link: str
-    body: int
-    path: Path
-    T_body_mesh: np.ndarray
-    scale: tuple = (1.0, 1.0, 1.0)
+from stiffpose.robot.parts import LinkCompliance, Mesh  # noqa: F401 (Mesh: public here too)
 
 
 @dataclass(frozen=True, eq=False)
@@ -56,6 +41,8 @@ class Robot:
         (:meth:`IdentificationResult.to_robot`); the ``upper_bound`` objective and the job's
         deflection intervals use it.
     meshes : tuple of Mesh
+    links : tuple of LinkCompliance
+        Compliant links of the extended VJM (:mod:`stiffpose.analysis.links`); empty: rigid links.
     T_flange_tcp : (4, 4) float [m]
         TCP in the flange (``tool0``) frame; identity for the bare flange.
     T_last_flange : (4, 4) float [m]
@@ -77,6 +64,7 @@ class Robot:
     stiffness_source: str = ""
     compliance_covariance: np.ndarray | None = None
     meshes: tuple = ()
+    links: tuple = ()
     T_flange_tcp: np.ndarray = field(default_factory=lambda: np.eye(4))
     T_world_base: np.ndarray = field(default_factory=lambda: np.eye(4))
     opw: kin.OPWParameters | None = None
@@ -114,6 +102,9 @@ class Robot:
         object.__setattr__(self, "upper", hi)
         object.__setattr__(self, "joint_names", tuple(self.joint_names))
         object.__setattr__(self, "meshes", tuple(self.meshes))
+        object.__setattr__(self, "links", tuple(self.links))
+        if any(not isinstance(lk, LinkCompliance) or lk.body > n for lk in self.links):
+            raise InputError(f"{where}: links: expected LinkCompliance objects on bodies 1 … {n}")
         for key in ("T_flange_tcp", "T_world_base"):
             object.__setattr__(self, key, _frozen(check_transform(getattr(self, key), key)))
         chain = self.arm.replace(T_base=self.T_world_base @ self.arm.T_base, T_tip=self.arm.T_tip @ self.T_flange_tcp)
@@ -277,6 +268,10 @@ class Robot:
         from stiffpose.checks import check_positive
         k = check_positive(k, "stiffness", (self.n,))
         return replace(self, stiffness=k, stiffness_source=source, compliance_covariance=covariance)
+
+    def with_links(self, links) -> "Robot":
+        """The same robot with compliant links (``LinkCompliance`` objects; ``()`` for rigid links)."""
+        return replace(self, links=tuple(links))
 
     def with_opw(self, opw: kin.OPWParameters) -> "Robot":
         """The same robot with the closed-form OPW inverse kinematics (complete, all branches).
