@@ -286,7 +286,33 @@ def design_study():
     }
 
 
-GROUPS = {"design_study": design_study, "upper_bound_study": upper_bound_study, "drill_job": drill_job, "robust_study": robust_study, "deflection_interval": deflection_interval_study, "drill_posture": drill_posture, "tilt_cone": tilt_cone, "placement": placement, "zones": zones,
+def link_study():
+    """docs/identification.md: link compliance at full extension and in identification."""
+    from links import extension_study, identification_study
+    e = extension_study()
+    doc = "docs/identification.md"
+    um = lambda v: f"{v * 1e6:.1f} µm"                                 # noqa: E731
+    pc = lambda v: f"{100 * v:.1f} %"                                  # noqa: E731
+    g = lambda v: f"{v:.2g}"                                           # noqa: E731
+    out = {"total": (e["total_m"], 1e-4, doc, f"the TCP moves {um(e['total_m'])}"),
+           "joints": (e["joints_m"], 1e-4, doc, f"(joints alone {um(e['joints_m'])})")}
+    for i in (2, 3, 4):
+        k = f"link_{i}"
+        out[f"{k} share"] = (e[f"{k}_share"], 1e-3, doc, f"| link {i} | {pc(e[f'{k}_share'])} |")
+        out[f"{k} EI model"] = (e[f"{k}_EI_model"], 1e-3, doc, f"| {g(e[f'{k}_EI_model'])} | {g(e[f'{k}_EI_measured'])} |")
+        out[f"{k} EI measured"] = (e[f"{k}_EI_measured"], 1e-3, doc, f"{g(e[f'{k}_EI_measured'])} |")
+    med, sc = identification_study()
+    names = {"ignore": "ignored (the plain VJM)", "known": 'known (`links="known"`)',
+             "scale": 'one scale estimated (`links="scale"`)'}
+    for m, v in med.items():
+        row = f"| {names[m]} | " + " | ".join(pc(x) for x in v) + " |"
+        out[f"{m} errors"] = (float(np.max(v)), 1e-3, doc, row)
+    out["scale"] = (float(np.median(sc)), 1e-3, doc, f"finds it to {np.median(sc):.3f} (median; "
+                    f"{sc.min():.3f}–{sc.max():.3f} over the seeds")
+    return out
+
+
+GROUPS = {"link_study": link_study, "design_study": design_study, "upper_bound_study": upper_bound_study, "drill_job": drill_job, "robust_study": robust_study, "deflection_interval": deflection_interval_study, "drill_posture": drill_posture, "tilt_cone": tilt_cone, "placement": placement, "zones": zones,
           "free_axis_study": free_axis_study, "identification_study": identification_study,
           "consistency": consistency}
 

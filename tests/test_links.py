@@ -140,3 +140,45 @@ def test_cantilever_closed_forms_and_checks():
         R.with_links([L.LinkCompliance(2, np.eye(4), np.eye(6))] * 0 + ["not a link"])
     with pytest.raises(InputError, match="symmetric"):
         L.LinkCompliance(2, np.eye(4), -np.eye(6))
+
+
+def test_planning_and_compensation_see_the_links():
+    """A free-axis plan with compliant links optimises the extended model (its objective is ‖δp‖ of
+    sp.deflection with the links, and no worse than the rigid plan's posture under the links); the
+    job's compensation lands the loaded TCP of the extended equilibrium on the target to 1 µm."""
+    from stiffpose.analysis.objectives import predicted_objective
+    from stiffpose.job.compensate import compensate
+    rl = _robot_with_beams()
+    hole = sp.Hole([1.0, 0.1, 0.4], None, thrust=250.0, torque=3.0)
+    res = sp.plan_posture(sp.scenario.thesis_scene(rl), hole, "norm")
+    rig = sp.plan_posture(sp.scenario.thesis_scene(R), hole, "norm")
+    assert res.status.answered and rig.status.answered
+    w = hole.wrench(res.axis)
+    assert res.objective == pytest.approx(np.linalg.norm(sp.deflection(rl, res.q, w)[:3]), rel=1e-12)
+    w_rig = hole.wrench(rig.axis)
+    assert res.objective <= float(predicted_objective(rl, rig.q, rig.axis, w_rig)[0]) * (1 + 1e-9)
+    q = np.array([0.1, 1.0, -0.3, 0.2, -0.9, 0.3])
+    wq = np.r_[-250.0 * R.fk(q)[:3, 2], 0, 0, 0]
+    c = compensate(rl, q, wq)
+    assert c.converged and c.error_before > 1e-5
+    s, _, _, T_loaded = L.link_equilibrium(rl, c.q_command, wq)
+    assert np.linalg.norm(T_loaded[:3, 3] - R.fk(q)[:3, 3]) < 1e-6
+
+
+def test_identification_with_links_known_scaled_ignored():
+    """Noise-free data from a robot whose links are twice as compliant as modelled: links="scale" finds
+    the factor 2 and the joints exactly; "known" (with the right model) is exact; "ignore" is biased."""
+    rl = _robot_with_beams()
+    truth = rl.with_links([L.LinkCompliance(lk.body, lk.T_body_frame, 2 * lk.C, lk.name) for lk in rl.links])
+    q = sp.thesis_postures(R)
+    meas = sp.simulate_measurements(truth, q, [100, -80, -300, 5, -4, 3], noise="none")
+    sc = sp.identify(meas, rl, method="wls", links="scale")
+    assert sc.link_scale == pytest.approx(2.0, rel=1e-3)
+    assert np.allclose(sc.stiffness, R.stiffness, rtol=2e-3)
+    assert np.allclose(sc.robot.links[0].C, 2 * rl.links[0].C, rtol=1e-3)
+    kn = sp.identify(meas, truth, method="wls", links="known")
+    assert np.allclose(kn.stiffness, R.stiffness, rtol=1e-6)
+    ig = sp.identify(meas, truth, method="wls", links="ignore")
+    assert np.max(np.abs(ig.stiffness / R.stiffness - 1)) > 0.1
+    with pytest.raises(InputError, match="known, scale or ignore"):
+        sp.identify(meas, rl, method="wls", links="rigid")

@@ -33,7 +33,7 @@ def hollow_square(outer: float, wall: float) -> tuple[float, float, float]:
     of a square hollow section, ``outer`` side and ``wall`` thickness [m].
 
     >>> [float(f"{v:.4g}") for v in hollow_square(0.1, 0.005)]
-    [0.0019, 2.8e-06, 4.287e-06]
+    [0.0019, 2.866e-06, 4.287e-06]
     """
     if not (0 < wall < outer / 2):
         raise InputError(f"hollow_square: expected 0 < wall < outer / 2, got outer {outer}, wall {wall}")
@@ -212,8 +212,9 @@ def complementary_deflection(robot, q, wrench, h: float = 1e-7) -> np.ndarray:
 
 
 def link_equilibrium(robot, q, wrench, tol: float = 1e-13, max_iter: int = 100):
-    """``(s, dt, iterations)`` of one posture: joint deflections and link twists ``s (n + 6L,)`` and the
-    TCP pose change ``dt (6,)`` [m, rad] of the nonlinear equilibrium ``K_ext s = J_ext(q, s)ᵀ w``."""
+    """``(s, dt, iterations, T_tcp)`` of one posture: joint deflections and link twists ``s (n + 6L,)``,
+    the TCP pose change ``dt (6,)`` [m, rad] and the loaded TCP pose ``(4, 4)`` of the nonlinear
+    equilibrium ``K_ext s = J_ext(q, s)ᵀ w``."""
     from stiffpose.frames import pose_error
     q = np.asarray(q, float)
     w = np.asarray(wrench, float)
@@ -229,4 +230,4 @@ def link_equilibrium(robot, q, wrench, tol: float = 1e-13, max_iter: int = 100):
     else:
         raise SolverError(f"link_equilibrium: no convergence in {max_iter} iterations")
     T, _ = _virtual_chain(robot, q, s)
-    return s, pose_error(T, T0), it
+    return s, pose_error(T, T0), it, T

@@ -62,12 +62,13 @@ def deflection_objective(dt, d, wrench_world, C=None, objective: str = "norm", h
     raise InputError(f"objective: expected one of {', '.join(OBJECTIVES)}, got {objective!r}")
 
 
-def deflection_spread(J, w, x, S):
+def deflection_spread(J, w, x, S, dp=None):
     """‖δp‖ [m], its delta-method standard deviation [m] and gradient ``g`` [m·N·m/rad] w.r.t. the
     joint compliances ``x (n,) [rad/(N·m)]`` with covariance ``S (n, n)``.
 
     ``δp = A x`` with ``A = J_t diag(Jᵀ w)`` (3 × n), ``g = Aᵀ A x / ‖A x‖``, ``σ² = gᵀ S g``;
-    ``J (..., 6, n)``, ``w (..., 6)`` → ``(nrm (...), sd (...), g (..., n))``.
+    ``J (..., 6, n)``, ``w (..., 6)`` → ``(nrm (...), sd (...), g (..., n))``.  ``dp (..., 3)``: the
+    whole predicted δp when it has a part that does not depend on x (compliant links); default ``A x``.
 
     >>> J = np.zeros((6, 2)); J[0] = [1.0, 0.0]; J[3] = [0.0, 1.0]
     >>> [round(float(v) * 1e6, 6) for v in deflection_spread(J, np.array([100.0, 0, 0, 0, 0, 0]),
@@ -75,7 +76,7 @@ def deflection_spread(J, w, x, S):
     [100.0, 10.0]
     """
     A = J[..., :3, :] * np.einsum("...ji,...j->...i", J, w)[..., None, :]
-    dp = A @ x
+    dp = A @ x if dp is None else dp
     nrm = np.linalg.norm(dp, axis=-1)
     g = np.einsum("...ji,...j->...i", A, dp) / np.maximum(nrm, 1e-300)[..., None]
     var = np.einsum("...i,ij,...j->...", g, S, g)
@@ -96,7 +97,11 @@ def robot_interval(robot, q, w):
     if robot.compliance_covariance is None:
         return None
     w = np.asarray(w, float)
-    nrm, sd, _ = deflection_spread(robot.jacobian(q), w, 1.0 / robot.stiffness, robot.compliance_covariance)
+    dp = None
+    if robot.links:                                       # their part is known, it adds no width
+        from stiffpose.analysis.stiffness import deflection
+        dp = deflection(robot, q, w)[..., :3]
+    nrm, sd, _ = deflection_spread(robot.jacobian(q), w, 1.0 / robot.stiffness, robot.compliance_covariance, dp)
     return np.maximum(nrm - Z_UPPER * sd, 0.0), nrm + Z_UPPER * sd
 
 
@@ -118,6 +123,9 @@ def predicted_objective(robot, q, d, w, objective: str = "norm", hole=None):
     """
     J = robot.jacobian(q)
     C = (J / robot.require_stiffness()) @ np.swapaxes(J, -1, -2)
+    if robot.links:                                       # the extended VJM (analysis/links.py)
+        from stiffpose.analysis.links import link_term
+        C = C + link_term(robot, q)
     dt = np.einsum("...ab,...b->...a", C, w)
     if objective == "upper_bound":
         S = robot.compliance_covariance
@@ -125,7 +133,7 @@ def predicted_objective(robot, q, d, w, objective: str = "norm", hole=None):
             raise InputError(f"the upper_bound objective needs the covariance of the stiffness: robot "
                              f"{robot.name!r} has none (identify it: IdentificationResult.to_robot(), or a "
                              f"cell's [robot] stiffness_file)")
-        nrm, sd, _ = deflection_spread(J, w, 1.0 / robot.stiffness, S)
+        nrm, sd, _ = deflection_spread(J, w, 1.0 / robot.stiffness, S, dt[..., :3])
         return nrm + Z_UPPER * sd, dt
     return deflection_objective(dt, d, w, C, objective, hole), dt
 

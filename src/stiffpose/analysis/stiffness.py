@@ -125,13 +125,15 @@ class Equilibrium:
     """Nonlinear static equilibrium ``K δθ = J(q + δθ)ᵀ w``.
 
     dtheta : (..., n) [rad]; dt : (..., 6) exact pose change [m, rad];
-    iterations : int; residual : (...) ‖K δθ − J(q+δθ)ᵀ w‖ [N·m].
+    iterations : int; residual : (...) ‖K δθ − J(q+δθ)ᵀ w‖ [N·m]; T_tcp : (..., 4, 4) the loaded TCP
+    pose (with compliant links it is not ``fk(q + δθ)``).
     """
 
     dtheta: np.ndarray
     dt: np.ndarray
     iterations: int
     residual: np.ndarray
+    T_tcp: np.ndarray | None = None
 
 
 def equilibrium(robot, q, wrench, k=None, tol: float = 1e-12, max_iter: int = 50) -> Equilibrium:
@@ -167,8 +169,9 @@ def equilibrium(robot, q, wrench, k=None, tol: float = 1e-12, max_iter: int = 50
     else:
         raise SolverError(f"equilibrium: Newton did not converge in {max_iter} iterations "
                           f"(residual {np.abs(res).max():.3e} N·m)")
-    dt = pose_error(robot.fk(q + dth), robot.fk(q))
-    return Equilibrium(dth, dt, it, np.linalg.norm(res, axis=-1))
+    T_loaded = robot.fk(q + dth)
+    dt = pose_error(T_loaded, robot.fk(q))
+    return Equilibrium(dth, dt, it, np.linalg.norm(res, axis=-1), T_loaded)
 
 
 def _with_links(robot, q, w, kk, fn):
@@ -184,7 +187,7 @@ def _link_equilibrium_batch(robot, q, w, kk, tol, max_iter) -> Equilibrium:
     sols = [link_equilibrium(r, a, b, tol=max(tol, 1e-14), max_iter=max(max_iter, 100))
             for a, b in zip(q.reshape(-1, robot.n), w.reshape(-1, 6))]
     n = robot.n
-    dth = np.array([s[:n] for s, _, _ in sols]).reshape(q.shape)
-    dt = np.array([d for _, d, _ in sols]).reshape(q.shape[:-1] + (6,))
-    its = max(i for _, _, i in sols)
-    return Equilibrium(dth, dt, its, np.zeros(q.shape[:-1]))
+    dth = np.array([s[:n] for s, _, _, _ in sols]).reshape(q.shape)
+    dt = np.array([d for _, d, _, _ in sols]).reshape(q.shape[:-1] + (6,))
+    T = np.array([t for _, _, _, t in sols]).reshape(q.shape[:-1] + (4, 4))
+    return Equilibrium(dth, dt, max(i for _, _, i, _ in sols), np.zeros(q.shape[:-1]), T)

@@ -96,7 +96,7 @@ def _k_interval(x, var, z95=Z95):
 
 def identify(meas: Measurements, robot, method: str = "bounded", prior=None,
              bounds=(1e-3, 1e3), lam: float | None = None, bootstrap: int = 0,
-             rng=None) -> IdentificationResult | tuple:
+             rng=None, links: str = "known") -> IdentificationResult | tuple:
     """Identify joint stiffness from measurements (``method="all"``: a tuple, one result per method).
 
     Parameters
@@ -117,6 +117,11 @@ def identify(meas: Measurements, robot, method: str = "bounded", prior=None,
         percentile intervals from this many pose-resampled re-solves (the cvxpy
         problem is re-used, ≈ 8 ms each). 0 keeps the covariance intervals.
     rng : seed or Generator for the bootstrap.
+    links : for a robot with compliant links (``robot.links``): "known" subtracts their predicted
+        deflection from the measurements before estimating the joints; "scale" also estimates one
+        factor s on every link compliance (the residual minimised over s, each s a joint estimate:
+        ``result.link_scale``, ``result.robot`` carries the scaled links); "ignore" treats the links
+        as rigid (the plain VJM, biased where they bend).
 
     Examples
     --------
@@ -130,7 +135,13 @@ def identify(meas: Measurements, robot, method: str = "bounded", prior=None,
     True
     """
     if method == "all":
-        return tuple(identify(meas, robot, m, prior, bounds, lam, bootstrap, rng) for m in METHODS)
+        return tuple(identify(meas, robot, m, prior, bounds, lam, bootstrap, rng, links) for m in METHODS)
+    if links not in ("known", "scale", "ignore"):
+        raise InputError(f"links: expected known, scale or ignore, got {links!r}")
+    if robot.links:
+        from stiffpose.identification.links import identify_with_links
+        return identify_with_links(identify, meas, robot, links, method=method, prior=prior, bounds=bounds,
+                                   lam=lam, bootstrap=bootstrap, rng=rng)
     if method not in METHODS:
         raise InputError(f"method: expected one of {', '.join(METHODS)} or all, got {method!r}")
     if meas.q.shape[1] != robot.n:

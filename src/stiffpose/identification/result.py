@@ -25,7 +25,8 @@ class IdentificationResult:
     covariance : (n, n) of the estimated *compliances* x = 1/k [(rad/(N·m))²] — the same model as the
     intervals (delta method: Var(k_j) ≈ k_j⁴ Var(x_j)); joints held at the prior (bounded, ridge) have
     0 there (no data speak about them), joints the data cannot see inf; robot : the model identified
-    (for :func:`~stiffpose.identification.uncertainty.deflection_interval`).
+    (for :func:`~stiffpose.identification.uncertainty.deflection_interval`); link_scale : the factor
+    estimated on the robot's link compliances (``links="scale"``), else None.
 
     A joint the data cannot see (its unit vector has a share of the null
     space of B̃, e.g. J6 when every force passes through the J6 axis and no
@@ -48,6 +49,7 @@ class IdentificationResult:
     rank: int = -1
     covariance: np.ndarray | None = None
     robot: object = None
+    link_scale: float | None = None
 
     def to_robot(self, robot=None, source: str | None = None, prior_sd: float | None = None):
         """The robot with this estimate as its stiffness and ``covariance`` as its
@@ -81,7 +83,7 @@ class IdentificationResult:
                 "stiffness": self.stiffness, "ci": self.ci, "identifiable": self.identifiable,
                 "condition_number": self.condition_number, "residual_rms": self.residual_rms,
                 "residual_rms_m": self.residual_rms_m, "lambda": self.lam, "rank": self.rank,
-                "notes": list(self.notes),
+                "notes": list(self.notes), "link_scale": self.link_scale,
                 "covariance_compliance": self.covariance, "units": {"stiffness": "N·m/rad", "ci": "N·m/rad",
                                                                     "covariance_compliance": "(rad/(N·m))^2"}}
 

@@ -54,7 +54,7 @@ def compensate(robot, q, wrench, T_target=None, tol: float = 1e-6, tol_rot: floa
     for it in range(max_iter + 1):
         eq = equilibrium(robot, qc, w)
         loaded = qc + eq.dtheta
-        e = pose_error(T, robot.fk(loaded))                       # (..., 6): target ⊖ loaded
+        e = pose_error(T, eq.T_tcp)                               # (..., 6): target ⊖ loaded
         ep, er = np.linalg.norm(e[..., :3], axis=-1), np.linalg.norm(e[..., 3:], axis=-1)
         if first is None:
             first = (ep, er)

@@ -21,11 +21,11 @@ from stiffpose.threadlocal import per_thread
 
 
 def _chain_expr(robot, q):
-    """Symbolic TCP position, tool axis, Jacobian and joint points of the canonical chain."""
+    """Symbolic TCP position, tool axis, Jacobian, joint points and body frames of the canonical chain."""
     import casadi as ca
     ch = robot.chain
     T = ca.DM(ch.T_base)
-    zs, ps = [], []
+    zs, ps, bodies = [], [], []
     for i in range(ch.n):
         th = ch.sign[i] * q[i] + ch.offset[i]
         zs.append(T[:3, 2] * ch.sign[i])
@@ -33,19 +33,34 @@ def _chain_expr(robot, q):
         c, s = ca.cos(th), ca.sin(th)
         Rz = ca.vertcat(ca.horzcat(c, -s, 0, 0), ca.horzcat(s, c, 0, 0),
                         ca.horzcat(0, 0, 1, 0), ca.horzcat(0, 0, 0, 1))
+        bodies.append(T @ Rz)
         F = ch.F[i] @ ch.T_tip if i == ch.n - 1 else ch.F[i]
-        T = T @ Rz @ ca.DM(F)
+        T = bodies[-1] @ ca.DM(F)
     p = T[:3, 3]
     cols = [ca.vertcat(ca.cross(z, p - pi), z) for z, pi in zip(zs, ps)]
     J = ca.horzcat(*cols)
-    return p, T[:3, 2], J, ps
+    return p, T[:3, 2], J, ps, bodies
+
+
+def _link_term(robot, p, bodies):
+    """Σ_l G_l C_l G_lᵀ (6 × 6, symbolic) of the robot's compliant links (analysis/links.py)."""
+    import casadi as ca
+    out = ca.DM.zeros(6, 6)
+    for lk in robot.links:
+        F = bodies[lk.body - 1] @ ca.DM(lk.T_body_frame)
+        R, r = F[:3, :3], p - F[:3, 3]
+        sk = ca.vertcat(ca.horzcat(0, -r[2], r[1]), ca.horzcat(r[2], 0, -r[0]), ca.horzcat(-r[1], r[0], 0))
+        G = ca.vertcat(ca.horzcat(R, -sk @ R), ca.horzcat(ca.DM.zeros(3, 3), R))
+        out = out + G @ ca.DM(lk.C) @ G.T
+    return out
 
 
 def _key(robot, objective):
     ch = robot.chain
     S = robot.compliance_covariance if objective == "upper_bound" else None
+    links = tuple((lk.body, lk.T_body_frame.tobytes(), lk.C.tobytes()) for lk in robot.links)
     return (ch.T_base.tobytes(), ch.F.tobytes(), ch.sign.tobytes(), ch.offset.tobytes(), ch.T_tip.tobytes(),
-            robot.require_stiffness().tobytes(), objective, None if S is None else S.tobytes())
+            robot.require_stiffness().tobytes(), objective, None if S is None else S.tobytes(), links)
 
 
 @per_thread(maxsize=16, key=_key)
@@ -57,11 +72,15 @@ def _build(robot, objective: str):
     par = ca.SX.sym("par", 3 + 3 + 1 + 2 + 1 + 9)   # p, n, cos_tilt, F, M, lateral fraction ρ, ellipsoid E
     p_t, n, ct, F, M, rho = par[0:3], par[3:6], par[6], par[7], par[8], par[9]
     E = ca.reshape(par[10:19], 3, 3)                 # column-major: E's columns are par[10:13], …
-    p, d, J, ps = _chain_expr(robot, q)
+    p, d, J, ps, bodies = _chain_expr(robot, q)
     k = robot.require_stiffness()
     w = ca.vertcat(-F * d, -M * d)
     tau = J.T @ w
-    dt = J @ (tau / ca.DM(k))
+    Jt = J[:3, :]
+    Cj = (J / ca.repmat(ca.DM(k).T, 6, 1)) @ J.T           # J K⁻¹ Jᵀ
+    C = Cj + _link_term(robot, p, bodies) if robot.links else Cj
+    Cff = C[:3, :3]                                          # the force → translation block
+    dt = C @ w
     dp = dt[:3]
     if objective == "norm":
         f = ca.sumsqr(dp)
@@ -70,29 +89,23 @@ def _build(robot, objective: str):
     elif objective == "expected_disc":
         # E‖δp‖² over a lateral force of magnitude ρF with a uniform direction ⟂ d (docs/method.md §11):
         # ‖δp_0‖² + ½ (ρF)² tr(C_ff P C_ffᵀ), P = I − d dᵀ; also the smooth stand-in for the disc's worst case
-        Jt = J[:3, :]
-        Cff = (Jt / ca.repmat(ca.DM(k).T, 3, 1)) @ Jt.T
         P = ca.DM.eye(3) - d @ d.T
         f = ca.sumsqr(dp) + 0.5 * (rho * F) ** 2 * ca.trace(Cff @ P @ Cff.T)
     elif objective == "expected_ellipsoid":
         # E‖δp_0 + C_ff E u‖² for u uniform on the unit sphere: ‖δp_0‖² + ⅓ ‖C_ff E‖_F² (the worst
         # case's smooth stand-in too)
-        Jt = J[:3, :]
-        Cff = (Jt / ca.repmat(ca.DM(k).T, 3, 1)) @ Jt.T
         f = ca.sumsqr(dp) + ca.sumsqr(Cff @ E) / 3.0
     elif objective == "upper_bound":
         # (‖δp‖ + z σ)², σ² = gᵀ S g, g = Aᵀ δp / ‖δp‖, A = J_t diag(τ) (objectives.deflection_spread)
         from stiffpose.analysis.objectives import Z_UPPER
-        A = J[:3, :] * ca.repmat(tau.T, 3, 1)
+        A = Jt * ca.repmat(tau.T, 3, 1)
         nrm = ca.sqrt(ca.sumsqr(dp) + 1e-30)
         g = A.T @ dp / nrm
         sd = ca.sqrt(ca.bilin(ca.DM(robot.compliance_covariance), g, g) + 1e-30)
         f = (nrm + Z_UPPER * sd) ** 2
     else:  # worst_case: F² · λ_max(C_tt) has no smooth closed form; use the Frobenius norm² as
         # a smooth upper bound for the refinement (the verified answer reports the true value)
-        Jt = J[:3, :]
-        Ctt = (Jt / ca.repmat(ca.DM(k).T, 3, 1)) @ Jt.T
-        f = F * F * ca.sumsqr(Ctt)
+        f = F * F * ca.sumsqr(Cff)
     wc, j1, j2, j3 = ps[4], ps[0], ps[1], ps[2]
     z1 = ca.DM(robot.chain.T_base[:3, 2])
     dwc = wc - j1
