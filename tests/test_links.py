@@ -182,3 +182,30 @@ def test_identification_with_links_known_scaled_ignored():
     assert np.max(np.abs(ig.stiffness / R.stiffness - 1)) > 0.1
     with pytest.raises(InputError, match="known, scale or ignore"):
         sp.identify(meas, rl, method="wls", links="rigid")
+
+
+def test_robot_file_links(tmp_path, root):
+    """[[links]] in a robot file: a beam (lengths in the file's unit, moduli in modulus_unit) equals beam_link; a matrix at a
+    frame of DH frame `body`; misspelt keys and half beams are errors naming the file."""
+    src = (root / "scenarios/robots/fanuc_m10ia/robot.toml").read_text()
+    mesh_dir = root / "scenarios/robots/fanuc_m10ia"
+    src = src.replace('file = "meshes/', f'file = "{mesh_dir}/meshes/')
+    beam = ('\n[[links]]\nbody = 2\nouter = 0.16\nwall = 0.008\nE = 70.0\nG = 26.0\nmodulus_unit = "GPa"\n')
+    (tmp_path / "r.toml").write_text(src + beam)
+    r = sp.load_robot(tmp_path / "r.toml")
+    want = L.beam_link(R, 2, **SECTION)
+    assert len(r.links) == 1 and np.allclose(r.links[0].C, want.C, rtol=1e-12)
+    assert np.allclose(r.links[0].T_body_frame, want.T_body_frame, atol=1e-12)
+    (tmp_path / "m.toml").write_text(src + "\n[[links]]\nbody = 4\ncompliance = [" + ", ".join(
+        "[" + ", ".join("1e-9" if i == j else "0" for j in range(6)) + "]" for i in range(6)) + "]\nxyz = [0, 0, 0.1]\n")
+    m = sp.load_robot(tmp_path / "m.toml")
+    assert np.allclose(m.links[0].C, 1e-9 * np.eye(6)) and np.allclose(R.body_frames(np.zeros(6))[4] @ m.links[0].T_body_frame,
+                                                                        R.body_frames(np.zeros(6))[4] @ R.chain.F[3] @ np.array(
+                                                                            [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0.1], [0, 0, 0, 1.0]]))
+    for bad, msg in (("\n[[links]]\nbody = 2\nouter = 0.1\n", "needs outer, wall, E and G"),
+                     ("\n[[links]]\nbody = 2\nouter = 0.16\nwall = 0.008\nE = 7e10\nG = 2.6e10\nmodulus_unit = \"mm\"\n",
+                      "modulus"),
+                     ("\n[[links]]\nbdy = 2\n", "did you mean 'body'")):
+        (tmp_path / "b.toml").write_text(src + bad)
+        with pytest.raises(InputError, match=msg):
+            sp.load_robot(tmp_path / "b.toml")

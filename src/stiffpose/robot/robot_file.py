@@ -19,7 +19,8 @@ from stiffpose.io import schema
 from stiffpose.io.tomlfile import read_toml, resolve
 from stiffpose.robot.model import Mesh, Robot, make_robot
 
-TOP_KEYS = ("name", "description", "chain", "opw", "limits", "stiffness", "meshes")
+TOP_KEYS = ("name", "description", "chain", "opw", "limits", "stiffness", "meshes", "links")
+LINK_KEYS = ("body", "name", "outer", "wall", "E", "G", "modulus_unit", "compliance", "xyz", "rpy")
 CHAIN_KEYS = ("convention", "length_unit", "angle_unit", "joints", "dh", "flange_xyz", "flange_rpy",
               "base_xyz", "base_rpy")
 OPW_KEYS = ("a1", "a2", "b", "c1", "c2", "c3", "c4", "offsets", "sign_corrections", "length_unit", "angle_unit",
@@ -147,10 +148,47 @@ def load_robot_toml(path: Path) -> Robot:
         L = X if body == 0 else F[body - 1] @ X
         meshes.append(Mesh(schema.string(m, "link", mw, mp.stem), body, mp, L))
     try:
-        return make_robot(name, joints, T_base, F, sign, offset, T_last, lower, upper,
-                          velocity, stiffness, ssrc, meshes, opw, where)
+        robot = make_robot(name, joints, T_base, F, sign, offset, T_last, lower, upper,
+                           velocity, stiffness, ssrc, meshes, opw, where)
+        return robot.with_links(_links(doc, where, robot, F, lu, au)) if "links" in doc else robot
     except InputError as exc:
         msg = str(exc)
         if msg.startswith("opw:"):
             msg = f"[opw] and [chain] disagree: {msg[5:]}"
         raise InputError(msg if msg.startswith(where) else f"{where}: {msg}") from None
+
+
+def _links(doc, where, robot, F, lu, au) -> list:
+    """``[[links]]``: a beam (outer, wall in the length unit; E, G in ``modulus_unit``, default Pa) between
+    the body's joint and the next, or a 6 × 6 ``compliance`` (SI: m/N, m/(N·m); rad/N, rad/(N·m)) at
+    the frame ``xyz``/``rpy`` in DH frame ``body`` (as meshes)."""
+    from stiffpose.robot.parts import LinkCompliance, beam_link
+    out = []
+    for i, t in enumerate(schema.tables(doc, "links", where)):
+        w = f"{where}: links[{i}]"
+        schema.fields(t, w, ("body",), LINK_KEYS[1:])
+        body = schema.integer(t, "body", w, lo=1, hi=robot.n)
+        name = schema.string(t, "name", w, f"link_{body}")
+        beam = [k for k in ("outer", "wall", "E", "G") if k in t]
+        if "compliance" in t:
+            if beam or "modulus_unit" in t:
+                raise InputError(f"{w}: give a beam (outer, wall, E, G) or a compliance matrix, not both")
+            C = t["compliance"]
+            if not isinstance(C, list) or len(C) != 6:
+                raise InputError(f"{w}.compliance: expected 6 rows of 6 numbers (SI)")
+            C = np.stack([schema.numbers({"r": r}, "r", f"{w}.compliance[{j}]", 6) for j, r in enumerate(C)])
+            X = xyz_rpy_to_transform(schema.numbers(t, "xyz", w, 3, [0, 0, 0]) * lu,
+                                     schema.numbers(t, "rpy", w, 3, [0, 0, 0]) * au)
+            out.append(LinkCompliance(body, F[body - 1] @ X, C, name))
+            continue
+        if len(beam) != 4:
+            raise InputError(f"{w}: a beam link needs outer, wall, E and G (missing "
+                             f"{', '.join(k for k in ('outer', 'wall', 'E', 'G') if k not in t)}), or give compliance")
+        if "xyz" in t or "rpy" in t:
+            raise InputError(f"{w}: xyz / rpy place a compliance matrix; a beam runs between the joints")
+        mu = schema.unit(t, "modulus_unit", w, "modulus", "Pa")
+        out.append(beam_link(robot, body, schema.number(t, "outer", w, positive=True) * lu,
+                             schema.number(t, "wall", w, positive=True) * lu,
+                             schema.number(t, "E", w, positive=True) * mu, schema.number(t, "G", w, positive=True) * mu,
+                             name))
+    return out
