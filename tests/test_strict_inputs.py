@@ -37,7 +37,7 @@ def _error(p, *args):
     (lambda s: s.replace("tilt_deg = 0.0", "tilt = 15"), "unknown key 'tilt' (did you mean 'tilt_deg'?)"),
     (lambda s: s.replace("[defaults]", "[defualts]"), "unknown key 'defualts' (did you mean 'defaults'?)"),
     (lambda s: s.replace("thrust = 250.0", "thurst = 900", 1), "defaults: unknown key 'thurst' (did you mean 'thrust'?)"),
-    (lambda s: s.replace('objective = "norm"', 'objective = "worstcase"'), "objective: expected one of norm, lateral, worst_case, expected, got 'worstcase' (did you mean 'worst_case'?)"),
+    (lambda s: s.replace('objective = "norm"', 'objective = "worstcase"'), "objective: expected one of norm, lateral, worst_case, expected, upper_bound, got 'worstcase' (did you mean 'worst_case'?)"),
 ])
 def test_posture_problem_typos(tmp_path, edit, msg):
     assert msg in _error(_copy(tmp_path, POSTURE, edit))
