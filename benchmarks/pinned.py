@@ -312,7 +312,28 @@ def link_study():
     return out
 
 
-GROUPS = {"link_study": link_study, "design_study": design_study, "upper_bound_study": upper_bound_study, "drill_job": drill_job, "robust_study": robust_study, "deflection_interval": deflection_interval_study, "drill_posture": drill_posture, "tilt_cone": tilt_cone, "placement": placement, "zones": zones,
+def fixture_placement():
+    """docs/placement.md: the tall part on a tilting fixture, against its naive setup and a dense grid."""
+    from placement import fixture_study
+    r, (g_obj, g_var, g_n, g_feas) = fixture_study()
+    doc = "docs/placement.md"
+    v, nv = r.variables, r.naive["objective_m"]
+    deg = lambda a: f"{np.rad2deg(a):.1f}°".replace("-", "−")          # noqa: E731
+    return {
+        "x": (v[0], 1e-4, doc, f"x = {v[0]:.3f} m, y = {v[1]:.3f} m, yaw = {deg(v[2])}"),
+        "y": (v[1], 1e-4, doc, f"y = {v[1]:.3f} m"),
+        "z": (v[3], 1e-4, doc, f"z = {v[3]:.3f} m"),
+        "tilt": (float(np.rad2deg(v[5])), 1e-4, doc, f"tilt {deg(v[5])}"),
+        "objective": (r.objective, 1e-4, doc, f"| {_um(r.objective)} |"),
+        "naive": (nv, 1e-4, doc, f"{_um(nv)} (+{100 * (nv / r.objective - 1):.1f} %)"),
+        "grid": (g_obj, 1e-4, doc, f"{_um(g_obj)} (+{100 * (g_obj / r.objective - 1):.1f} %)"),
+        "grid points": (g_n, None, doc, f"{g_n} points, {g_feas} feasible"),
+        "planner beats grid": (float(r.objective <= g_obj * (1 + 1e-9)), None, doc, ""),
+        "evaluations": (r.evaluations, None, doc, f"{r.evaluations} placements"),
+    }
+
+
+GROUPS = {"fixture_placement": fixture_placement, "link_study": link_study, "design_study": design_study, "upper_bound_study": upper_bound_study, "drill_job": drill_job, "robust_study": robust_study, "deflection_interval": deflection_interval_study, "drill_posture": drill_posture, "tilt_cone": tilt_cone, "placement": placement, "zones": zones,
           "free_axis_study": free_axis_study, "identification_study": identification_study,
           "consistency": consistency}
 

@@ -73,3 +73,35 @@ def main():
 
 if __name__ == "__main__":
     main()
+
+
+def dense_grid(problem, levels=(3, 3, 8, 3, 3, 3), workers=None):
+    """Every point of a grid over the problem's variables (x, y, yaw, z, tilt_x, tilt_y; a fixed one
+    counts once), evaluated like the planner does: ``(best objective [m], best variables (6,), count,
+    feasible count)``."""
+    import itertools
+    import os
+    from stiffpose.pools import process_pool
+    lo, hi = problem.bounds()
+    axes = []
+    for a, b, n in zip(lo, hi, levels):
+        if b <= a or n <= 1:
+            axes.append([a])
+        elif np.isclose(b - a, 2 * np.pi):                      # a full turn: no duplicate end point
+            axes.append(list(np.linspace(a, b, n, endpoint=False)))
+        else:
+            axes.append(list(np.linspace(a, b, n)))
+    pts = [np.array(v) for v in itertools.product(*axes)]
+    with process_pool(workers or os.cpu_count() or 1) as ex:
+        res = list(ex.map(PL._work, [(problem, p) for p in pts], chunksize=8))
+    objs = np.array([o for _, o, _ in res])
+    i = int(np.argmin(objs))
+    return float(objs[i]), res[i][0], len(pts), int(np.isfinite(objs).sum())
+
+
+def fixture_study():
+    """docs/placement.md: the bundled fixture problem against its naive setup and a dense grid."""
+    job = sp.load_problem(sp.data_root() / "problems/fixture_placement.toml")
+    r = sp.place_worktable(job)
+    g = dense_grid(job.spec)
+    return r, g

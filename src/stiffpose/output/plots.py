@@ -161,8 +161,14 @@ def plot_placement(problem, result, path, title: str = "") -> Path:
     m = result.map
     if m.get("objective") is not None:
         im = ax.pcolormesh(m["x"], m["y"], (m["objective"] * 1e6).T, shading="nearest", cmap="viridis")
-        fig.colorbar(im, ax=ax, label=f"{problem.objective} predicted hole deflection [µm] "
-                                      f"(table centre here, yaw {np.rad2deg(m['yaw']):.0f}°; blank: infeasible)")
+        at = f"yaw {np.rad2deg(m['yaw']):.0f}°"
+        v = getattr(result, "variables", None)
+        if v is not None and hasattr(problem, "bounds"):
+            lo, hi = problem.bounds()
+            at += f", top {v[3]:.2f} m" if hi[3] > lo[3] else ""
+            at += (f", tilt {np.rad2deg(v[4]):.0f}°/{np.rad2deg(v[5]):.0f}°" if np.any(hi[4:] > lo[4:]) else "")
+        fig.colorbar(im, ax=ax, label=f"{problem.objective} predicted hole deflection [µm] (blank: infeasible)")
+        title = (title + "\n" if title else "") + f"map: the table centre moved, {at}"
     th = np.linspace(0, 2 * np.pi, 200)
     base = [m for m in problem.scenario.robot.meshes if m.body == 0]
     if base:
@@ -189,6 +195,9 @@ def plot_placement(problem, result, path, title: str = "") -> Path:
     if result.pose is not None:
         x, y, yaw = result.pose
         _rect(ax, x, y, yaw, sx, sy, color="tab:orange", lw=2.5, label="chosen table")
+        if getattr(problem, "part", None) is not None:
+            _rect(ax, x, y, yaw, problem.part[0], problem.part[1], color="tab:orange", lw=1, ls=":",
+                  label="part on the fixture")
         W = np.array([h.hole.point for h in result.holes])
         ax.plot(W[:, 0], W[:, 1], "o", color="tab:orange", ms=4)
     ax.set_aspect("equal")

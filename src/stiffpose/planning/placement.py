@@ -1,8 +1,10 @@
 """Worktable placement: where to put the table so a hole pattern is drilled stiffest (docs/method.md §9).
 
-The table is a box standing on the floor (its top at z = size[2]) whose pose
-(x, y, yaw) is chosen; holes are given in the table-top frame (origin at the
-top-surface centre, z up).  A placement is feasible when every hole has a
+The table is a box standing on the floor whose pose (x, y, yaw) and top height z are chosen (z fixed
+at size[2] unless a range or a list of heights is given); the part sits on a fixture that may tilt
+about the table's x and y axes (tilt_x, tilt_y, pivot at the top-surface centre); an optional part box
+moves with it as an obstacle. Holes are given in the part frame (the table-top frame when untilted:
+origin at the top-surface centre, z up) and keep their axis and load set relative to the part.  A placement is feasible when every hole has a
 feasible posture (:func:`stiffpose.plan_posture`, with the table added to the
 cell's obstacles), the table overlaps neither the robot's base nor a fixed
 obstacle, and the clearance to every moving body is kept (the posture
@@ -10,7 +12,7 @@ planner's constraint).  Its objective is the max (or mean) over holes of the
 per-hole optimum.
 
 Search: deterministic global sampling (scipy.stats.qmc Sobol) over the box of
-(x, y, yaw), then a compass (pattern) search from the best candidates — the
+the variables (x, y, yaw, z, tilt_x, tilt_y; fixed ones have an empty range), then a compass (pattern) search from the best candidates — the
 objective is piecewise smooth with jumps where the best branch changes, so no
 gradient is used.  Every batch of candidates is evaluated through a
 ``concurrent.futures.Executor``: a local process pool by default; a Dask
@@ -21,29 +23,38 @@ are plain picklable tuples).
 from __future__ import annotations
 
 import os
+import warnings
 from concurrent.futures import Executor
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from stiffpose.status import Status
 
 from stiffpose.errors import InputError
-from stiffpose.frames import rot_z, transform
+from stiffpose.frames import rot_x, rot_y, rot_z, transform
 from stiffpose.scenario import Geometry, Scenario
 from stiffpose.planning.posture import Hole, plan_posture
 from stiffpose.pools import process_pool
+
+
+#: the placement variables, in the order of a full pose vector
+VARIABLES = ("x", "y", "yaw", "z", "tilt_x", "tilt_y")
 
 
 @dataclass(frozen=True, eq=False)
 class PlacementProblem:
     """A worktable placement question.
 
-    scenario : the cell (robot, tool, fixed obstacles); size : (3,) table box [m];
-    holes : tuple of Hole in the table-top frame; x, y, yaw : (2,) search ranges
-    [m, m, rad] of the table centre and heading; objective : "max" | "mean";
-    samples : global Sobol samples; refine_starts, refine_steps : compass search;
-    map_steps : floor-map resolution per axis; source : the file.
+    scenario : the cell (robot, tool, fixed obstacles); size : (3,) table box [m] (size[2]: its height
+    when z is not searched); holes : tuple of Hole in the part frame; x, y, yaw : (2,) search ranges
+    [m, m, rad] of the table centre and heading; objective : "max" | "mean"; samples : global Sobol
+    samples; refine_starts, refine_steps : compass search; map_steps : floor-map resolution per axis;
+    source : the file.  z : (2,) range of the table-top height [m] (default: size[2] fixed); heights :
+    the available table heights [m] (z then snaps to the nearest); tilt_x, tilt_y : (2,) ranges [rad]
+    of the fixture's tilt about the table's x then y axis (default 0); part : (3,) size [m] of the part
+    box standing on the fixture (an obstacle that moves with it), or None; naive : (6,) the setup to
+    compare with (default :func:`naive_pose`'s rule).
     """
 
     scenario: Scenario
@@ -60,26 +71,73 @@ class PlacementProblem:
     posture_objective: str = "norm"
     source: str = ""
     name: str = ""
+    z: np.ndarray | None = None
+    heights: tuple | None = None
+    tilt_x: np.ndarray | None = None
+    tilt_y: np.ndarray | None = None
+    part: np.ndarray | None = None
+    naive: np.ndarray | None = None
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(lo, hi)`` (6,) of the variables :data:`VARIABLES` (equal where a variable is fixed)."""
+        h = float(self.size[2])
+        rng = [self.x, self.y, self.yaw, self.z if self.z is not None else (h, h),
+               self.tilt_x if self.tilt_x is not None else (0.0, 0.0),
+               self.tilt_y if self.tilt_y is not None else (0.0, 0.0)]
+        return np.array([float(r[0]) for r in rng]), np.array([float(r[1]) for r in rng])
+
+    def full(self, pose) -> np.ndarray:
+        """A (3,) (x, y, yaw) or (6,) pose as the full (6,) vector; z snapped to ``heights``.  A (3,)
+        pose takes the table's own height size[2] and no tilt, clipped into their ranges."""
+        v = np.asarray(pose, float).ravel()
+        if v.shape == (3,):                          # (x, y, yaw): the table's own height, flat (clipped into range)
+            lo, hi = self.bounds()
+            v = np.concatenate([v, np.clip([float(self.size[2]), 0.0, 0.0], lo[3:], hi[3:])])
+        if v.shape != (6,):
+            raise InputError(f"pose: expected (x, y, yaw) or (x, y, yaw, z, tilt_x, tilt_y), got {v.tolist()}")
+        if self.heights:
+            hs = np.asarray(self.heights, float)
+            v = v.copy()
+            v[3] = hs[int(np.argmin(np.abs(hs - v[3])))]
+        return v
 
     def table_pose(self, pose) -> np.ndarray:
-        """World transform of the table-top frame for pose (x, y, yaw)."""
-        x, y, yaw = map(float, pose)
-        return transform(rot_z(yaw), [x, y, float(self.size[2])])
+        """World transform of the table-top frame (untilted)."""
+        x, y, yaw, z, _, _ = self.full(pose)
+        return transform(rot_z(yaw), [x, y, z])
+
+    def part_pose(self, pose) -> np.ndarray:
+        """World transform of the part frame: the table top turned by the fixture's tilt."""
+        v = self.full(pose)
+        return self.table_pose(v) @ transform(rot_x(v[4]) @ rot_y(v[5]))
 
     def table_geometry(self, pose, shrink: float = 0.0) -> Geometry:
-        """The table as a box obstacle (centre at half height)."""
-        x, y, yaw = map(float, pose)
-        T = transform(rot_z(yaw), [x, y, float(self.size[2]) / 2])
-        return Geometry("worktable", T, size=np.maximum(self.size - 2 * shrink, 1e-6))
+        """The table as a box obstacle (standing on the floor, its top at z)."""
+        x, y, yaw, z, _, _ = self.full(pose)
+        T = transform(rot_z(yaw), [x, y, z / 2])
+        size = np.array([self.size[0], self.size[1], z])
+        return Geometry("worktable", T, size=np.maximum(size - 2 * shrink, 1e-6))
+
+    def obstacles(self, pose) -> list[Geometry]:
+        """The table and, if given, the part box on its fixture."""
+        out = [self.table_geometry(pose)]
+        if self.part is not None:
+            T = self.part_pose(pose) @ transform(p=[0.0, 0.0, float(self.part[2]) / 2])
+            out.append(Geometry("part", T, size=np.asarray(self.part, float)))
+        return out
 
     def world_holes(self, pose) -> list[Hole]:
-        """The holes in world coordinates for a table pose."""
-        T = self.table_pose(pose)
+        """The holes in world coordinates (points, axes and load sets turned with the part)."""
+        T = self.part_pose(pose)
+        R = T[:3, :3]
         out = []
         for h in self.holes:
-            p = T[:3, :3] @ h.point + T[:3, 3]
-            a = None if h.axis is None else T[:3, :3] @ h.axis
-            out.append(Hole(p, a, thrust=h.thrust, torque=h.torque, name=h.name))
+            kw = {"point": R @ h.point + T[:3, 3], "axis": None if h.axis is None else R @ h.axis}
+            if h.loads is not None:
+                kw["loads"] = np.hstack([h.loads[:, :3] @ R.T, h.loads[:, 3:] @ R.T])
+            if h.ellipsoid is not None:
+                kw["ellipsoid"] = R @ h.ellipsoid
+            out.append(replace(h, **kw))
         return out
 
 
@@ -90,8 +148,9 @@ class PlacementResult:
     status : Status (OPTIMAL | INFEASIBLE); reason; pose : (3,) (x [m], y [m], yaw [rad]);
     objective [m]; holes : one PostureResult per hole, in order; map : dict with
     ``x`` (nx,), ``y`` (ny,), ``objective`` (nx, ny) [m] (NaN infeasible) at the best
-    yaw; naive : {"pose", "objective"} of the table centred in front of the robot;
-    evaluations : number of placements evaluated.
+    yaw (and height and tilt); naive : {"pose", "objective"} of the table centred in front of
+    the robot; evaluations : number of placements evaluated; history : (k, 7) every evaluated
+    variable vector and its objective; variables : (6,) the full answer (x, y, yaw, z, tilt_x, tilt_y).
     """
 
     status: Status
@@ -102,12 +161,16 @@ class PlacementResult:
     map: dict
     naive: dict
     evaluations: int
-    history: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
+    history: np.ndarray = field(default_factory=lambda: np.zeros((0, 7)))
+    variables: np.ndarray | None = None
 
     def to_dict(self) -> dict:
-        return {"status": self.status.value, "reason": self.reason,
-                "pose": None if self.pose is None else {"x_m": self.pose[0], "y_m": self.pose[1],
-                                                        "yaw_deg": float(np.rad2deg(self.pose[2]))},
+        v = self.variables
+        pose = None if self.pose is None else {
+            "x_m": self.pose[0], "y_m": self.pose[1], "yaw_deg": float(np.rad2deg(self.pose[2]))}
+        if pose is not None and v is not None:
+            pose.update({"z_m": v[3], "tilt_x_deg": float(np.rad2deg(v[4])), "tilt_y_deg": float(np.rad2deg(v[5]))})
+        return {"status": self.status.value, "reason": self.reason, "pose": pose,
                 "objective_m": self.objective, "holes": [h.to_dict() for h in self.holes],
                 "naive": self.naive, "evaluations": self.evaluations,
                 "map": {"x_m": self.map.get("x"), "y_m": self.map.get("y"),
@@ -123,24 +186,29 @@ def _overlap_reason(problem: PlacementProblem, pose) -> str:
     are held to the clearance against the table by every hole's posture check
     (the same rule as for every other obstacle).
     """
-    hit = problem.scenario.collision().fixed_overlap(problem.table_geometry(pose, shrink=1e-3))
-    if hit is None:
-        return ""
-    return "the table overlaps the robot base" if hit == "base_link" else f"the table overlaps {hit!r}"
+    cs = problem.scenario.collision()
+    for g in [problem.table_geometry(pose, shrink=1e-3)] + problem.obstacles(pose)[1:]:
+        hit = cs.fixed_overlap(g)
+        if hit is not None:
+            what = "the table" if g.name == "worktable" else f"the {g.name}"
+            return f"{what} overlaps the robot base" if hit == "base_link" else f"{what} overlaps {hit!r}"
+    return ""
 
 
-def evaluate_placement(problem: PlacementProblem, pose, baselines: bool = False):
+def evaluate_placement(problem: PlacementProblem, pose, baselines: bool = False, diagnose: bool = True):
     """Objective of one table pose: ``(objective or inf, [PostureResult], reason)``.
 
-    Stops at the first infeasible hole (the placement is then infeasible).
+    Stops at the first infeasible hole (the placement is then infeasible); ``diagnose=False`` (the
+    search's candidates) skips the per-stage diagnosis of why (the costly part of an infeasible hole).
     """
     why = _overlap_reason(problem, pose)
     if why:
         return np.inf, [], why
-    scene = problem.scenario.with_obstacles([problem.table_geometry(pose)])
+    scene = problem.scenario.with_obstacles(problem.obstacles(pose))
     res = []
     for h in problem.world_holes(pose):
-        r = plan_posture(scene, h, objective=problem.posture_objective, refine=False, baselines=baselines)
+        r = plan_posture(scene, h, objective=problem.posture_objective, refine=False, baselines=baselines,
+                         diagnose=diagnose)
         res.append(r)
         if not r.status.answered:
             return np.inf, res, f"hole {h.name!r}: {r.reason}"
@@ -149,10 +217,10 @@ def evaluate_placement(problem: PlacementProblem, pose, baselines: bool = False)
 
 
 def _work(item):
-    """Executor work item: ``(problem, pose)`` → ``(pose, objective, reason)`` (picklable)."""
+    """Executor work item: ``(problem, pose)`` → ``(full pose (6,), objective, reason)`` (picklable)."""
     problem, pose = item
-    obj, _, why = evaluate_placement(problem, pose)
-    return np.asarray(pose, float), obj, why
+    obj, _, why = evaluate_placement(problem, pose, diagnose=False)
+    return problem.full(pose), obj, why
 
 
 def _evaluate_many(problem, poses, executor, progress=None):
@@ -172,16 +240,21 @@ def _evaluate_many(problem, poses, executor, progress=None):
 
 def naive_pose(problem: PlacementProblem) -> np.ndarray:
     """The table centred in front of the robot: y = 0, yaw = 0, the nearest x that
-    keeps 0.1 m from the base's footprint, inside the search box when possible."""
+    keeps 0.1 m from the base's footprint, inside the search box when possible; the table's
+    own height (size[2], clipped into the z range) and no tilt (clipped into the tilt ranges): (6,)."""
+    if problem.naive is not None:
+        return problem.full(problem.naive)
     base_r = 0.2
     x = base_r + 0.1 + problem.size[0] / 2
-    return np.array([float(np.clip(x, *problem.x)), float(np.clip(0.0, *problem.y)),
-                     float(np.clip(0.0, *problem.yaw))])
+    lo, hi = problem.bounds()
+    v = np.array([x, 0.0, 0.0, float(problem.size[2]), 0.0, 0.0])
+    return problem.full(np.clip(v, lo, hi))
 
 
 def place_worktable(problem: PlacementProblem, executor: Executor | None = None, progress: bool = False,
                     workers: int | None = None, seed: int = 0) -> PlacementResult:
-    """Choose the worktable pose minimising the max (or mean) predicted hole deflection.
+    """Choose the worktable pose (and height and fixture tilt, where the problem lets them vary)
+    minimising the max (or mean) predicted hole deflection.
 
     Parameters
     ----------
@@ -206,10 +279,11 @@ def place_worktable(problem: PlacementProblem, executor: Executor | None = None,
         raise InputError(f"workers: expected a positive integer, got {workers!r}")
     own = executor is None and (workers is None or workers > 1)
     ex = process_pool(workers or os.cpu_count() or 1) if own else executor
-    lo = np.array([problem.x[0], problem.y[0], problem.yaw[0]])
-    hi = np.array([problem.x[1], problem.y[1], problem.yaw[1]])
+    lo, hi = problem.bounds()
     span = hi - lo
-    n_total = problem.samples + problem.refine_starts * problem.refine_steps * 6 + problem.map_steps ** 2 + 1
+    dims = int((span > 0).sum())
+    n_total = (problem.samples + problem.refine_starts * problem.refine_steps * 2 * dims
+               + problem.map_steps ** 2 + 1)
     bar, tick = None, None
     if progress:
         from rich.progress import Progress
@@ -218,8 +292,12 @@ def place_worktable(problem: PlacementProblem, executor: Executor | None = None,
         task = bar.add_task("placing the worktable", total=n_total)
         tick = lambda k: bar.advance(task, k)  # noqa: E731
     try:
-        pts = qmc.Sobol(d=3, scramble=True, seed=seed).random(problem.samples)
-        cand = lo + pts * span
+        active = np.flatnonzero(span > 0)                 # Sobol over the variables that vary only
+        with warnings.catch_warnings():                  # "balance properties … power of 2": fine here
+            warnings.simplefilter("ignore", UserWarning)
+            pts = qmc.Sobol(d=max(len(active), 1), scramble=True, seed=seed).random(problem.samples)
+        cand = np.tile(lo, (problem.samples, 1))
+        cand[:, active] = lo[active] + pts[:, :len(active)] * span[active]
         naive = naive_pose(problem)
         evals = _evaluate_many(problem, np.vstack([naive[None], cand]), ex, tick)
         hist = [(p, o) for p, o, _ in evals]
@@ -232,7 +310,7 @@ def place_worktable(problem: PlacementProblem, executor: Executor | None = None,
             p, o, step = p0.copy(), o0, step0.copy()
             for _ in range(problem.refine_steps):
                 trial = []
-                for k in range(3):
+                for k in range(6):
                     for sgn in (1, -1):
                         if step[k] > 0:
                             t = p.copy()
@@ -254,7 +332,7 @@ def place_worktable(problem: PlacementProblem, executor: Executor | None = None,
         if problem.map_steps > 1 and np.isfinite(best_obj):
             xs = np.linspace(problem.x[0], problem.x[1], problem.map_steps)
             ys = np.linspace(problem.y[0], problem.y[1], problem.map_steps)
-            grid = [(x, y, best_pose[2]) for x in xs for y in ys]
+            grid = [np.r_[x, y, best_pose[2:]] for x in xs for y in ys]
             res = _evaluate_many(problem, grid, ex, tick)
             vals = np.array([r[1] for r in res]).reshape(len(xs), len(ys))
             hist += [(pp, oo) for pp, oo, _ in res]
@@ -274,12 +352,14 @@ def place_worktable(problem: PlacementProblem, executor: Executor | None = None,
         if bar is not None:
             bar.stop()
     H = np.array([[*p, o] for p, o in hist], float)
-    naive_d = {"pose": {"x_m": naive[0], "y_m": naive[1], "yaw_deg": float(np.rad2deg(naive[2]))},
+    naive_d = {"pose": {"x_m": naive[0], "y_m": naive[1], "yaw_deg": float(np.rad2deg(naive[2])), "z_m": naive[3],
+                        "tilt_x_deg": float(np.rad2deg(naive[4])), "tilt_y_deg": float(np.rad2deg(naive[5]))},
                "objective_m": None if not np.isfinite(naive_obj) else float(naive_obj)}
     if not np.isfinite(best_obj):
-        why = evals[0][2] or "every sampled placement is infeasible"
+        why = evaluate_placement(problem, naive)[2] or "every sampled placement is infeasible"
         return PlacementResult(Status.INFEASIBLE, f"no placement in the search box keeps every hole feasible "
                                f"(e.g. naive placement: {why})", None, None, (), fmap, naive_d, len(hist), H)
+    best_pose = problem.full(best_pose)
     obj, holes, _ = evaluate_placement(problem, best_pose, baselines=True)
-    return PlacementResult(Status.OPTIMAL, "", np.asarray(best_pose, float), float(obj), tuple(holes), fmap,
-                           naive_d, len(hist), H)
+    return PlacementResult(Status.OPTIMAL, "", best_pose[:3].copy(), float(obj), tuple(holes), fmap,
+                           naive_d, len(hist), H, best_pose)

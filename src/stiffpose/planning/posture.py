@@ -128,7 +128,7 @@ def _reason(scene, hole, dirs) -> str:
 
 def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0.0,
                  gamma_step_deg: float = GAMMA_STEP, refine: bool = True,
-                 direction_step_deg: float = 10.0, baselines: bool = True) -> PostureResult:
+                 direction_step_deg: float = 10.0, baselines: bool = True, diagnose: bool = True) -> PostureResult:
     """Plan the least-deflection drilling posture for one hole.
 
     Parameters
@@ -145,6 +145,8 @@ def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0
     refine : run the CasADi/IPOPT refinement where it can change the objective
     direction_step_deg : (α, β) grid step when the hole has no axis
     baselines : also compute the two baselines (False for inner loops such as placement)
+    diagnose : say why an infeasible hole is infeasible (counts per stage, colliding pairs with their
+        penetration); False for inner loops, where it is most of an infeasible hole's cost
 
     Examples
     --------
@@ -232,7 +234,8 @@ def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0
         baselines = {}
     n_cand = int(sr.feas.any(axis=1).sum())
     if best is None:
-        return PostureResult(Status.INFEASIBLE, _reason(scene, hole, dirs), hole, objective, baselines=baselines,
+        why = _reason(scene, hole, dirs) if diagnose else "no feasible posture (not diagnosed)"
+        return PostureResult(Status.INFEASIBLE, why, hole, objective, baselines=baselines,
                              tilt_deg=float(tilt_deg), candidates=n_cand)
     obj, di, s, q, g = best
     refined, rstatus = False, ""

@@ -1,8 +1,9 @@
 """``kind = "placement"``: place the worktable so the whole hole pattern is drilled stiffest.
 
-Keys: ``scenario``, ``[worktable] size``, ``[defaults]``, ``[[holes]]`` (in the
-table-top frame), ``[search]`` (x, y, yaw ranges, objective, samples, refine_starts,
-refine_steps, map_steps, posture_objective).
+Keys: ``scenario``, ``[worktable] size``, ``[part] size`` (optional: a box on the fixture, an obstacle
+that moves with it), ``[defaults]``, ``[[holes]]`` (in the part frame: the table-top frame when untilted),
+``[search]`` (x, y, yaw ranges; optional z range or heights list, tilt_x, tilt_y ranges, angle_unit for
+yaw and tilts; objective, samples, refine_starts, refine_steps, map_steps, posture_objective).
 """
 
 from __future__ import annotations
@@ -21,9 +22,9 @@ from stiffpose.problems.common import hole_defaults, kv_table, scenario_of
 from stiffpose.problems.posture import OBJECTIVES, posture_table
 
 KIND = "placement"
-KEYS = ("scenario", "worktable", "defaults", "holes", "search")
+KEYS = ("scenario", "worktable", "part", "defaults", "holes", "search")
 SEARCH_KEYS = ("x", "y", "yaw", "objective", "samples", "refine_starts", "refine_steps", "map_steps",
-               "posture_objective")
+               "posture_objective", "z", "heights", "tilt_x", "tilt_y", "angle_unit", "naive")
 #: bounds on the work one file may ask for (each sample plans every hole)
 MAX_SAMPLES = 100_000
 MAX_STEPS = 200
@@ -45,7 +46,15 @@ class PlacementOutcome(Result):
             return []
         x, y, yaw = r.pose
         nv = r.naive.get("objective_m")
+        lo, hi = p.bounds()
+        extra = []
+        if hi[3] > lo[3]:
+            extra.append(("table height [m]", f"{r.variables[3]:.3f}"))
+        if np.any(hi[4:] > lo[4:]):
+            extra.append(("fixture tilt about x, y [deg]", f"{np.rad2deg(r.variables[4]):.1f}, "
+                                                           f"{np.rad2deg(r.variables[5]):.1f}"))
         rows = [("table centre x, y [m]", f"{x:.3f}, {y:.3f}"), ("table yaw [deg]", f"{np.rad2deg(yaw):.1f}"),
+                *extra,
                 (f"{p.objective} predicted deflection [µm]", f"{r.objective * 1e6:.2f}"),
                 ("naive placement [µm]", "–" if not nv else f"{nv * 1e6:.2f}"),
                 ("gain over naive", "–" if not nv else f"{100 * (1 - r.objective / nv):.1f} %"),
@@ -89,17 +98,44 @@ def load(doc: dict, path) -> PlacementJob:
                   for i, t in enumerate(tbl))
     sw = f"{where}: search"
     s = schema.fields(schema.table(doc, "search", where, required=True), sw, ("x", "y", "yaw"), SEARCH_KEYS[3:])
+    au = schema.unit(s, "angle_unit", sw, "angle", "rad")
     rng = {}
-    for k in ("x", "y", "yaw"):
-        v = schema.numbers(s, k, sw, 2)
+    for k in ("x", "y", "yaw", "z", "tilt_x", "tilt_y"):
+        if k not in s:
+            rng[k] = None
+            continue
+        v = schema.numbers(s, k, sw, 2) * (au if k in ("yaw", "tilt_x", "tilt_y") else 1.0)
         if not v[0] <= v[1]:
             raise InputError(f"{sw}.{k}: expected [low, high] with low ≤ high, got {v.tolist()}")
         rng[k] = v
+    for k in ("tilt_x", "tilt_y"):
+        if rng[k] is not None and np.abs(rng[k]).max() > np.pi / 2:
+            raise InputError(f"{sw}.{k}: a fixture tilts by less than 90°, got {np.rad2deg(rng[k]).tolist()} deg")
+    heights = None
+    if "heights" in s:
+        if "z" in s:
+            raise InputError(f"{sw}: give z = [low, high] or heights = [...], not both")
+        hs = schema.numbers(s, "heights", sw)
+        if not len(hs) or np.any(hs <= 0):
+            raise InputError(f"{sw}.heights: expected table heights > 0 m, got {hs.tolist()}")
+        heights, rng["z"] = tuple(float(h) for h in hs), np.array([hs.min(), hs.max()])
+    if rng["z"] is not None and rng["z"][0] <= 0:
+        raise InputError(f"{sw}.z: expected table heights > 0 m, got {rng['z'].tolist()}")
+    naive = None
+    if "naive" in s:
+        naive = schema.numbers(s, "naive", sw, 6) * np.array([1, 1, au, 1, au, au])
+    part = None
+    if "part" in doc:
+        pw = f"{where}: part"
+        part = schema.numbers(schema.fields(schema.table(doc, "part", where), pw, ("size",)), "size", pw, 3)
+        if np.any(part <= 0):
+            raise InputError(f"{pw}.size: expected 3 positive sizes [m], got {part.tolist()}")
     ints = {k: schema.integer(s, k, sw, dv, lo=lo, hi=hi) for k, dv, lo, hi in (
         ("samples", 64, 4, MAX_SAMPLES), ("refine_starts", 3, 0, 100), ("refine_steps", 4, 0, MAX_STEPS),
         ("map_steps", 9, 0, MAX_STEPS))}
     spec = PlacementProblem(scene, size, holes, rng["x"], rng["y"], rng["yaw"],
                             schema.string(s, "objective", sw, "max", ("max", "mean")), ints["samples"],
                             ints["refine_starts"], ints["refine_steps"], ints["map_steps"],
-                            schema.string(s, "posture_objective", sw, "norm", OBJECTIVES), where, Path(where).stem)
+                            schema.string(s, "posture_objective", sw, "norm", OBJECTIVES), where, Path(where).stem,
+                            rng["z"], heights, rng["tilt_x"], rng["tilt_y"], part, naive)
     return PlacementJob(path, path.stem, spec=spec)
