@@ -21,6 +21,7 @@ import numpy as np
 
 import stiffpose as sp
 from stiffpose.planning import placement as PL
+from stiffpose.planning import place as PLS
 from stiffpose.robot import data_root
 
 PROBLEM = data_root() / "problems/worktable_placement.toml"
@@ -49,7 +50,7 @@ def main():
     poses = lo + rng.random((a.random, 3)) * (hi - lo)
     t = time.perf_counter()
     with ProcessPoolExecutor() as ex:
-        vals = np.array([o for _, o, _ in ex.map(PL._work, [(p, q) for q in poses])])
+        vals = np.array([o for _, o, _ in ex.map(PLS.work, [(p, q) for q in poses])])
     feas = np.isfinite(vals)
     best_rand = vals[feas].min() if feas.any() else np.inf
     print(f"  {a.random} random placements ({time.perf_counter() - t:.0f} s): {feas.sum()} feasible, best "
@@ -93,7 +94,7 @@ def dense_grid(problem, levels=(3, 3, 8, 3, 3, 3), workers=None):
             axes.append(list(np.linspace(a, b, n)))
     pts = [np.array(v) for v in itertools.product(*axes)]
     with process_pool(workers or os.cpu_count() or 1) as ex:
-        res = list(ex.map(PL._work, [(problem, p) for p in pts], chunksize=8))
+        res = list(ex.map(PLS.work, [(problem, p) for p in pts], chunksize=8))
     objs = np.array([o for _, o, _ in res])
     i = int(np.argmin(objs))
     return float(objs[i]), res[i][0], len(pts), int(np.isfinite(objs).sum())

@@ -38,8 +38,8 @@ from stiffpose.frames import matrix_to_abg, rot_z, transform
 from stiffpose.kinematics import BRANCH_NAMES
 from stiffpose.planning.hole import Hole
 from stiffpose.planning.result import PostureResult
-from stiffpose.planning.search import GAMMA_STEP, REFINE_STARTS, Search, gamma_order, objective_order, refine_seeds, \
-    tilt_cone, tool_frames
+from stiffpose.planning.search import (GAMMA_STEP, REFINE_STARTS, Search, gamma_order, objective_order,  # noqa: I001
+                                      refine_seeds, tilt_cone, tool_frames)
 from stiffpose.status import Status
 
 __all__ = ["GAMMA_STEP", "REFINE_STARTS", "Hole", "PostureResult", "plan_posture", "plan_postures"]
@@ -145,8 +145,7 @@ def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0
     refine : run the CasADi/IPOPT refinement where it can change the objective
     direction_step_deg : (α, β) grid step when the hole has no axis
     baselines : also compute the two baselines (False for inner loops such as placement)
-    diagnose : say why an infeasible hole is infeasible (counts per stage, colliding pairs with their
-        penetration); False for inner loops, where it is most of an infeasible hole's cost
+    diagnose : say why an infeasible hole is infeasible (per-stage counts, pairs); False in inner loops
 
     Examples
     --------
@@ -234,8 +233,8 @@ def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0
         baselines = {}
     n_cand = int(sr.feas.any(axis=1).sum())
     if best is None:
-        why = _reason(scene, hole, dirs) if diagnose else "no feasible posture (not diagnosed)"
-        return PostureResult(Status.INFEASIBLE, why, hole, objective, baselines=baselines,
+        return PostureResult(Status.INFEASIBLE, _reason(scene, hole, dirs) if diagnose else
+                             "no feasible posture (not diagnosed)", hole, objective, baselines=baselines,
                              tilt_deg=float(tilt_deg), candidates=n_cand)
     obj, di, s, q, g = best
     refined, rstatus = False, ""
@@ -266,8 +265,7 @@ def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0
                 q, obj, di, s, refined, rstatus = qr, o_r, d0, s0, True, st
     br = None
     if (robust or objective == "upper_bound") and refine:
-        # the nominal optimum is a candidate too: a robust posture must never be worse under the set
-        # (or its upper bound) than the posture planned for the nominal load alone
+        # the nominal optimum is a candidate too: a robust (upper-bound) posture is never worse than it
         nom = plan_posture(scene, replace(hole, lateral=0.0, loads=None, ellipsoid=None), "norm", tilt_deg,
                            gamma_step_deg, refine, direction_step_deg, baselines=False)
         if nom.status.answered:

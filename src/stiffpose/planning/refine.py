@@ -77,10 +77,11 @@ def _build(robot, objective: str):
     w = ca.vertcat(-F * d, -M * d)
     tau = J.T @ w
     Jt = J[:3, :]
-    Cj = (J / ca.repmat(ca.DM(k).T, 6, 1)) @ J.T           # J K⁻¹ Jᵀ
-    C = Cj + _link_term(robot, p, bodies) if robot.links else Cj
-    Cff = C[:3, :3]                                          # the force → translation block
-    dt = C @ w
+    Cff = (Jt / ca.repmat(ca.DM(k).T, 3, 1)) @ Jt.T         # the force → translation block of J K⁻¹ Jᵀ
+    dt = J @ (tau / ca.DM(k))
+    if robot.links:                                          # the extended VJM: + Σ G C Gᵀ
+        Cl = _link_term(robot, p, bodies)
+        Cff, dt = Cff + Cl[:3, :3], dt + Cl @ w
     dp = dt[:3]
     if objective == "norm":
         f = ca.sumsqr(dp)
