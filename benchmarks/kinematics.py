@@ -1,6 +1,7 @@
 """Per-pose times of batch FK, Jacobian and all-branch IK, against peers in the same run.
 
     python benchmarks/kinematics.py [--n 100000] [--repeats 5]
+    python benchmarks/kinematics.py --single      # one pose per call, against peers called the same way
 
 Peers (optional, ``pip install ".[bench]"``): Peter Corke's roboticstoolbox-python
 (ETS ``fkine`` / ``jacob0`` / C++ ``ik_LM``) and pinocchio (FK + Jacobian), all
@@ -33,13 +34,50 @@ def median_time(fn, repeats):
     return statistics.median(ts)
 
 
+def single(n: int = 2000, repeats: int = 5):
+    """One pose per call — stiffpose, roboticstoolbox ETS and pinocchio each called n times in a loop
+    (like against like); medians over repeats, µs per call."""
+    robot = sp.load_robot("fanuc_m10ia")
+    q = np.random.default_rng(1).uniform(robot.lower, robot.upper, (n, 6))
+    T = robot.fk(q)
+    robot.fk(q[0]), robot.jacobian(q[0]), robot.ik(T[0])           # compile / warm up
+    us = lambda t: t / n * 1e6                                      # noqa: E731
+    rows = [("stiffpose fk (one pose per call)", us(median_time(lambda: [robot.fk(x) for x in q], repeats))),
+            ("stiffpose jacobian (one pose per call)", us(median_time(lambda: [robot.jacobian(x) for x in q], repeats))),
+            ("stiffpose all-branch IK (one pose per call)", us(median_time(lambda: [robot.ik(x) for x in T], repeats)))]
+    try:
+        import roboticstoolbox as rtb
+        ets = rtb.Robot.URDF(str(URDF)).ets(end="tool0")
+        rows += [("roboticstoolbox ETS fkine (per call)", us(median_time(lambda: [ets.fkine(x) for x in q], repeats))),
+                 ("roboticstoolbox ETS jacob0 (per call)", us(median_time(lambda: [ets.jacob0(x) for x in q], repeats)))]
+    except Exception as exc:  # pragma: no cover - optional peer
+        rows.append((f"roboticstoolbox unavailable ({type(exc).__name__})", float("nan")))
+    try:
+        import pinocchio as pin
+        model = pin.buildModelFromUrdf(str(URDF))
+        data = model.createData()
+
+        def pin_fk():
+            for x in q:
+                pin.framesForwardKinematics(model, data, x)
+        rows.append(("pinocchio framesForwardKinematics (per call)", us(median_time(pin_fk, repeats))))
+    except Exception as exc:  # pragma: no cover
+        rows.append((f"pinocchio unavailable ({type(exc).__name__})", float("nan")))
+    print(f"one pose per call, {n} calls, medians of {repeats}, µs per call")
+    for name, t in rows:
+        print(f"  {name:<56s} {t:9.2f}")
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--n", type=int, default=100_000)
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--peer-n", type=int, default=2000, help="poses for the (per-pose looped) peers")
     ap.add_argument("--numeric", type=int, default=20, help="poses for the numerical IK (URDF robot, no OPW)")
+    ap.add_argument("--single", action="store_true", help="one pose per call instead of batches")
     a = ap.parse_args()
+    if a.single:
+        return single(repeats=a.repeats)
     robot = sp.load_robot("fanuc_m10ia")
     rng = np.random.default_rng(0)
     q = rng.uniform(robot.lower, robot.upper, (a.n, 6))

@@ -206,3 +206,31 @@ def test_fk_bad_input(robot, bad, msg):
 def test_ik_bad_input(robot, bad, msg):
     with pytest.raises(ValueError, match=msg):
         robot.ik(bad)
+
+
+# ---------------------------------------------------------------- the one-pose compiled path
+@pytest.mark.parametrize("name", ["fanuc_m10ia", "abb_irb2400", "urdf"])
+def test_one_pose_path_equals_the_batched_walk(name, root):
+    """fk / jacobian / fk_jacobian of one joint vector (compiled kernels) equal the batched numpy walk
+    bit for bit, with a tool and a base, for arrays, lists of floats and of numpy scalars; the URDF's FK
+    by the oracle too."""
+    from stiffpose.frames import xyz_rpy_to_transform
+    r = sp.load_robot(root / "scenarios/robots/fanuc_m10ia/m10ia.urdf" if name == "urdf" else name)
+    r = r.with_tool(xyz_rpy_to_transform([0.01, -0.02, 0.2], [0.1, 0.2, 0.3])).with_base(
+        xyz_rpy_to_transform([0.5, 0.1, 0.2], [0.0, 0.1, 1.0]))
+    Q = random_q(r, 300, seed=4)
+    for q in Q:
+        T1, J1 = r.fk(q), r.jacobian(q)
+        assert np.array_equal(T1, r.fk(q[None])[0]) and np.array_equal(J1, r.jacobian(q[None])[0])
+        T2, J2 = r.fk_jacobian(q)
+        assert np.array_equal(T2, T1) and np.array_equal(J2, J1)
+    q = Q[0]
+    assert np.array_equal(r.fk(list(q)), r.fk(q)) and np.array_equal(r.fk([float(v) for v in q]), r.fk(q))
+    assert np.array_equal(r.fk(np.asfortranarray(Q)[0]), r.fk(q))            # a strided view
+    if name == "urdf":
+        assert np.allclose(sp.load_robot(root / "scenarios/robots/fanuc_m10ia/m10ia.urdf").fk(q),
+                           oracle.tcp_pose(q), atol=1e-12)
+    for bad, msg in (([0, 0, float("nan"), 0, 0, 0], "finite numbers, found nan at index \\(2,\\)"),
+                     (np.zeros(6, dtype=np.float32) + np.inf, "finite")):
+        with pytest.raises(ValueError, match=msg):
+            r.fk(bad)

@@ -128,8 +128,24 @@ def _blocks(q2: np.ndarray):
         yield a, q2[a:a + CHUNK]
 
 
+def _one(q, n: int):
+    """``q`` as a contiguous float64 ``(n,)`` when it is one joint vector (the compiled path), else None."""
+    if type(q) is np.ndarray:
+        if q.shape != (n,) or q.dtype != np.float64:
+            return None
+        return q if q.flags.c_contiguous else np.ascontiguousarray(q)
+    if isinstance(q, (list, tuple)) and len(q) == n and all(
+            isinstance(v, (float, int, np.floating, np.integer)) and not isinstance(v, (bool, np.bool_)) for v in q):
+        return np.array(q, dtype=np.float64)
+    return None
+
+
 def chain_fk(chain: Chain, q) -> np.ndarray:
     """TCP pose ``(..., n) [rad] -> (..., 4, 4) [m]`` in world."""
+    q1 = _one(q, chain.n)
+    if q1 is not None:
+        from stiffpose.kinematics.fast import fk1
+        return fk1(chain, q1)
     q = _as_q(q, chain.n)
     batch = q.shape[:-1]
     q2 = q.reshape(-1, chain.n)
@@ -159,6 +175,10 @@ def chain_jacobian(chain: Chain, q) -> np.ndarray:
 
     Column i is ``sign_i · [z_i × (p_tcp − p_i); z_i]``.
     """
+    q1 = _one(q, chain.n)
+    if q1 is not None:
+        from stiffpose.kinematics.fast import fk_jac1
+        return fk_jac1(chain, q1)[1]
     q = _as_q(q, chain.n)
     batch = q.shape[:-1]
     q2 = q.reshape(-1, chain.n)
@@ -170,6 +190,10 @@ def chain_jacobian(chain: Chain, q) -> np.ndarray:
 
 def chain_fk_jacobian(chain: Chain, q):
     """Both the TCP pose and the Jacobian in one walk: ``((..., 4, 4), (..., 6, n))``."""
+    q1 = _one(q, chain.n)
+    if q1 is not None:
+        from stiffpose.kinematics.fast import fk_jac1
+        return fk_jac1(chain, q1)
     q = _as_q(q, chain.n)
     batch = q.shape[:-1]
     q2 = q.reshape(-1, chain.n)
