@@ -81,3 +81,23 @@ def test_zero_clearance_still_forbids_contact():
     assert min(v for (b, o), v in d.items() if o == "floor") == 0.0
     cs = scene.collision()
     assert not cs.feasible(q) and not cs.report(q).ok
+
+
+def test_violations_name_every_pair_the_oracle_finds_too_close():
+    """The infeasible-hole diagnosis (`collision.nearest.violations`, which skips pairs its sphere bounds
+    prove clear) names exactly the body–obstacle pairs an independent URDF-FK + FCL computation finds
+    closer than the clearance, at postures that reach into the cell."""
+    from stiffpose.collision.nearest import violations
+    cell = ROOT / "scenarios/cells/m10ia_drilling_cell.toml"
+    s = sp.load_scenario(cell)
+    cs = s.collision()
+    g = np.random.default_rng(7)
+    Q = g.uniform(s.robot.lower * 0.7, s.robot.upper * 0.7, (40, 6))
+    seen = 0
+    for q in Q:
+        mine = {(a, b) for a, b, d, _ in violations(cs, q) if b in {o.name for o in s.obstacles}}
+        ref = {k for k, d in oracle.body_obstacle_distances(q, cell).items() if d < s.clearance - 1e-6}
+        near = {k for k, d in oracle.body_obstacle_distances(q, cell).items() if abs(d - s.clearance) <= 1e-6}
+        assert ref <= mine <= ref | near, (q, mine ^ ref)
+        seen += bool(ref)
+    assert seen >= 5                                     # the postures do collide, so the check means something

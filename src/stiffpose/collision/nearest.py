@@ -37,9 +37,12 @@ def violations(cs, q) -> list[tuple[str, str, float, float]]:
     depth (0 when the bodies only come too close; approximate between two meshes)."""
     import fcl
     poses = cs.body_poses(q)
-    out = []
-    for static, pairs in ((True, cs.obstacle_pairs), (False, cs.self_pairs)):
-        for i, j in pairs:
+    lb_o, lb_s = cs.lower_bounds(np.asarray(q, float).reshape(1, -1))   # sphere bounds: a pair they prove
+    out = []                                                           # clear needs no exact distance
+    for static, pairs, lb in ((True, cs.obstacle_pairs, lb_o[0]), (False, cs.self_pairs, lb_s[0])):
+        for k, (i, j) in enumerate(pairs):
+            if lb[k] >= (cs.clearance if static else 0.0) and lb[k] > 0:
+                continue
             a = fcl.CollisionObject(cs.bodies[i].exact, fcl_transform(poses[i]))
             other = cs.static[j] if static else cs.bodies[j]
             b = fcl.CollisionObject(other.exact, fcl_transform(other.T_local if static else poses[j]))
