@@ -121,11 +121,8 @@ def predicted_objective(robot, q, d, w, objective: str = "norm", hole=None):
     >>> [round(float(predicted_objective(r, q, d, h.wrench(d), o, h)[0]) * 1e6, 3) for o in ("norm", "worst_case")]
     [42.041, 43.947]
     """
-    J = robot.jacobian(q)
-    C = (J / robot.require_stiffness()) @ np.swapaxes(J, -1, -2)
-    if robot.links:                                       # the extended VJM (analysis/links.py)
-        from stiffpose.analysis.links import link_term
-        C = C + link_term(robot, q)
+    from stiffpose.analysis.stiffness import compliance
+    C = compliance(robot, q)                              # J K⁻¹ Jᵀ (+ the links' part, analysis/links.py)
     dt = np.einsum("...ab,...b->...a", C, w)
     if objective == "upper_bound":
         S = robot.compliance_covariance
@@ -133,7 +130,7 @@ def predicted_objective(robot, q, d, w, objective: str = "norm", hole=None):
             raise InputError(f"the upper_bound objective needs the covariance of the stiffness: robot "
                              f"{robot.name!r} has none (identify it: IdentificationResult.to_robot(), or a "
                              f"cell's [robot] stiffness_file)")
-        nrm, sd, _ = deflection_spread(J, w, 1.0 / robot.stiffness, S, dt[..., :3])
+        nrm, sd, _ = deflection_spread(robot.jacobian(q), w, 1.0 / robot.stiffness, S, dt[..., :3])
         return nrm + Z_UPPER * sd, dt
     return deflection_objective(dt, d, w, C, objective, hole), dt
 
