@@ -150,7 +150,11 @@ def numbers(d: dict, key: str, where: str, n: int | None = None, default=REQUIRE
         if default is REQUIRED:
             raise InputError(f"{where}: missing key '{key}'" + (f" ({n} numbers)" if n else " (a list of numbers)"))
         return np.asarray(default, float)
-    v = d[key]
+    return _numbers(d[key], w, n)
+
+
+def _numbers(v, w: str, n: int | None) -> np.ndarray:
+    """``v`` as a list of finite numbers (``n`` of them if given); errors start with ``w``."""
     if not isinstance(v, list) or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
         raise InputError(f"{w}: expected a list of numbers, got {_show(v)}")
     if n is not None and len(v) != n:
@@ -159,6 +163,20 @@ def numbers(d: dict, key: str, where: str, n: int | None = None, default=REQUIRE
     if not np.all(np.isfinite(a)) or np.any(np.abs(a) > MAX_MAGNITUDE):
         raise InputError(f"{w}: expected finite numbers of magnitude ≤ {MAX_MAGNITUDE:g}, got {_show(v)}")
     return a
+
+
+def rows(d: dict, key: str, where: str, k: int, what: str, n_rows: int | None = None) -> np.ndarray:
+    """A non-empty list of rows of ``k`` finite numbers (``n_rows`` of them if given) → ``(m, k)``;
+    ``what`` says in the error what the rows are (e.g. "wrenches [fx, fy, fz, mx, my, mz]").
+
+    >>> rows({"p": [[1, 2, 3]]}, "p", "f.toml", 3, "points").shape
+    (1, 3)
+    """
+    w = _where(where, key)
+    v = d.get(key)
+    if not isinstance(v, list) or not v or (n_rows is not None and len(v) != n_rows):
+        raise InputError(f"{w}: expected " + ("a non-empty list of " if n_rows is None else f"{n_rows} ") + what)
+    return np.stack([_numbers(r, f"{w}[{i}]", k) for i, r in enumerate(v)])
 
 
 def unit(d: dict, key: str, where: str, dimension: str, default: str) -> float:

@@ -53,21 +53,13 @@ def hole_from_table(t: dict, where: str, defaults: dict | None = None, lu: float
         elif "lateral" in defaults:
             extra["lateral"] = defaults["lateral"]
         if "loads" in t:
-            L = t["loads"]
-            if not isinstance(L, list) or not L:
-                raise InputError(f"{where}.loads: expected a list of wrenches [fx, fy, fz, mx, my, mz] (N, N·m, world)")
-            extra["loads"] = np.stack([schema.numbers({"w": w}, "w", f"{where}.loads[{i}]", 6) for i, w in enumerate(L)])
-        if "ellipsoid" in t:
-            E = t["ellipsoid"]
-            if not isinstance(E, list) or len(E) != 3:
-                raise InputError(f"{where}.ellipsoid: expected 3 semi-axes [[fx, fy, fz], …] (N, world)")
-            # the file lists the semi-axes as rows; the Hole takes them as E's columns
-            extra["ellipsoid"] = np.stack([schema.numbers({"e": e}, "e", f"{where}.ellipsoid[{i}]", 3)
-                                           for i, e in enumerate(E)]).T
+            extra["loads"] = schema.rows(t, "loads", where, 6, "wrenches [fx, fy, fz, mx, my, mz] (N, N·m, world)")
+        if "ellipsoid" in t:            # the file lists the semi-axes as rows; the Hole takes them as E's columns
+            extra["ellipsoid"] = schema.rows(t, "ellipsoid", where, 3, "semi-axes [fx, fy, fz] (N, world)", 3).T
         return Hole(schema.numbers(t, "point", where, 3) * lu, axis, thrust=_thrust(thrust, defaults, where),
                     torque=torque, name=schema.string(t, "name", where, name), **extra)
-    except InputError as exc:
-        raise InputError(f"{where}: {exc}") from None
+    except InputError as exc:              # the Hole's own checks do not know the file: name it once
+        raise InputError(str(exc) if str(exc).startswith(where) else f"{where}: {exc}") from None
 
 
 def read_holes(path, defaults: dict | None = None) -> list[Hole]:

@@ -70,10 +70,7 @@ def load(doc: dict, path) -> ZoneProblem:
     where = str(path)
     schema.fields(doc, where, ("robot", "points"), Problem.COMMON_KEYS + KEYS)
     robot = robot_of(doc, path)
-    pts = doc["points"]
-    if not isinstance(pts, list) or not pts:
-        raise InputError(f"{where}: points: expected a non-empty list of [x, y, z]")
-    P = np.array([schema.numbers({"p": p}, "p", f"{where}: points[{i}]", 3) for i, p in enumerate(pts)])
+    P = schema.rows(doc, "points", where, 3, "[x, y, z]")
     step = schema.number(doc, "step_deg", where, 5.0, positive=True)
     if (180.0 / step) * (360.0 / step) > MAX_CELLS:
         raise InputError(f"{where}: step_deg: {step:g}° makes {(180 / step) * (360 / step):.3g} directions per point; "

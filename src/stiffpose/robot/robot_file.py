@@ -173,10 +173,7 @@ def _links(doc, where, robot, F, lu, au) -> list:
         if "compliance" in t:
             if beam or "modulus_unit" in t:
                 raise InputError(f"{w}: give a beam (outer, wall, E, G) or a compliance matrix, not both")
-            C = t["compliance"]
-            if not isinstance(C, list) or len(C) != 6:
-                raise InputError(f"{w}.compliance: expected 6 rows of 6 numbers (SI)")
-            C = np.stack([schema.numbers({"r": r}, "r", f"{w}.compliance[{j}]", 6) for j, r in enumerate(C)])
+            C = schema.rows(t, "compliance", w, 6, "rows of 6 numbers (SI)", 6)
             X = xyz_rpy_to_transform(schema.numbers(t, "xyz", w, 3, [0, 0, 0]) * lu,
                                      schema.numbers(t, "rpy", w, 3, [0, 0, 0]) * au)
             out.append(LinkCompliance(body, F[body - 1] @ X, C, name))
