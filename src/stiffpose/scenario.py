@@ -171,7 +171,7 @@ def load_scenario(path) -> Scenario:
     if "stiffness_file" in rb:
         from stiffpose.identification.io import read_identified
         robot = read_identified(resolve(p, schema.string(rb, "stiffness_file", rw), f"{rw}.stiffness_file"), robot,
-                                schema.string(rb, "stiffness_method", rw) if "stiffness_method" in rb else None,
+                                schema.string(rb, "stiffness_method", rw, None),
                                 schema.number(rb, "prior_sd", rw, nonneg=True, hi=10.0) if "prior_sd" in rb else None)
     elif "stiffness_method" in rb or "prior_sd" in rb:
         raise InputError(f"{rw}: stiffness_method / prior_sd go with stiffness_file = \"identified.json\"")

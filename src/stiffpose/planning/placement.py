@@ -114,13 +114,16 @@ class PlacementProblem:
         size = np.array([self.size[0], self.size[1], z])
         return Geometry("worktable", T, size=np.maximum(size - 2 * shrink, 1e-6))
 
+    def part_geometry(self, pose) -> list[Geometry]:
+        """The part box on its fixture (an obstacle that moves and tilts with it), or none."""
+        if self.part is None:
+            return []
+        T = self.part_pose(pose) @ transform(p=[0.0, 0.0, float(self.part[2]) / 2])
+        return [Geometry("part", T, size=np.asarray(self.part, float))]
+
     def obstacles(self, pose) -> list[Geometry]:
         """The table and, if given, the part box on its fixture."""
-        out = [self.table_geometry(pose)]
-        if self.part is not None:
-            T = self.part_pose(pose) @ transform(p=[0.0, 0.0, float(self.part[2]) / 2])
-            out.append(Geometry("part", T, size=np.asarray(self.part, float)))
-        return out
+        return [self.table_geometry(pose)] + self.part_geometry(pose)
 
     def world_holes(self, pose) -> list[Hole]:
         """The holes in world coordinates (points, axes and load sets turned with the part)."""
@@ -176,14 +179,14 @@ class PlacementResult:
 
 # --------------------------------------------------------------------------- problem files
 def _overlap_reason(problem: PlacementProblem, pose) -> str:
-    """'' if the table stands clear of the robot's base and the fixed obstacles, else why.
+    """'' if the table (and the part) stand clear of the robot's base and the fixed obstacles, else why.
 
     Only bodies that never move are tested here; link_1 … link_6 and the tool
     are held to the clearance against the table by every hole's posture check
     (the same rule as for every other obstacle).
     """
     cs = problem.scenario.collision()
-    for g in [problem.table_geometry(pose, shrink=1e-3)] + problem.obstacles(pose)[1:]:
+    for g in [problem.table_geometry(pose, shrink=1e-3)] + problem.part_geometry(pose):
         hit = cs.fixed_overlap(g)
         if hit is not None:
             what = "the table" if g.name == "worktable" else f"the {g.name}"
