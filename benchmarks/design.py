@@ -23,10 +23,7 @@ SIGMA = (5e-6, float(np.deg2rad(0.001)))
 
 def job_targets(job="drill_job"):
     """(q (T, 6), wrench (T, 6) world, robot with the cell's base and tool) of the planned job."""
-    res = sp.plan_job(job)
-    r = res.problem.scenario.robot
-    q = np.stack([h.q for h in res.plan.holes])
-    return q, np.stack([h.hole.wrench(r.fk(x)[:3, 2]) for h, x in zip(res.plan.holes, q)]), r
+    return sp.plan_job(job).targets()
 
 
 def study(m: int = 15, reps: int = 200, targets=None):

@@ -112,3 +112,19 @@ def test_cli_design_v_for_target_postures(tmp_path):
     (tmp_path / "n.csv").write_text("q1,q2,q3,q4,q5,q6\n0,0,0,0,-1,0\n")
     r = run(app, ["design", "--criterion", "V", "--targets", str(tmp_path / "n.csv")])
     assert r.exit_code == 2 and "need their loads" in r.output
+
+
+def test_cli_design_v_for_a_job():
+    """--job plans the job and takes its holes as the targets (one σ per hole); a problem of another
+    kind is refused naming it."""
+    import json
+    from typer.testing import CliRunner
+    from stiffpose.cli import app
+    from conftest import ROOT
+    run = CliRunner().invoke
+    r = run(app, ["design", "--criterion", "V", "--job", str(ROOT / "problems/drill_job.toml"), "--tests", "12",
+                  "--wrench", "100,-80,-300,5,-4,3", "--json"])
+    assert r.exit_code == 0, r.output
+    assert len(json.loads(r.output)["target_sd_m"]) == 12
+    r = run(app, ["design", "--criterion", "V", "--job", str(ROOT / "problems/drill_posture.toml")])
+    assert r.exit_code == 2 and "expected kind" in r.output

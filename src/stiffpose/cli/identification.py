@@ -141,6 +141,4 @@ def _job_targets(path: Path, robot):
     res = job.solve()
     if res.plan is None:
         raise InputError(f"--job {path}: the job has no plan ({res.reason})")
-    rj = job.scenario.robot                  # with the cell's base and tool: δp at the job's TCP
-    q = np.stack([h.q for h in res.plan.holes])
-    return q, np.stack([h.hole.wrench(rj.fk(h.q)[:3, 2]) for h in res.plan.holes]), rj
+    return res.targets()                     # the robot with the cell's base and tool: δp at the job's TCP

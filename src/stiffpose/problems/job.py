@@ -66,6 +66,14 @@ class JobResult(Result):
     plan: JobPlan = None
     problem: object = None
 
+    def targets(self):
+        """``(q (T, n) [rad], wrench (T, 6) [N, N·m, world], robot)`` of the planned holes' surface
+        postures and drilling loads, the robot with the cell's base and tool (e.g. for a V-optimal
+        identification experiment: :func:`~stiffpose.identification.design.design_experiment`)."""
+        r = self.problem.scenario.robot
+        q = np.stack([h.q for h in self.plan.holes])
+        return q, np.stack([h.hole.wrench(r.fk(x)[:3, 2]) for h, x in zip(self.plan.holes, q)]), r
+
     def to_dict(self) -> dict:
         jp = self.plan
         if jp is None:
