@@ -118,7 +118,7 @@ def test_order_and_choice_equal_brute_force_on_five_holes():
         c = hole_candidates(scene, h, opt, gamma_step_deg=120.0)
         cands.append(c)
         # every candidate within the tolerance (0 %) of the hole's optimum, and verified clear
-        assert np.all(c.objective <= opt.objective * (1 + 1e-9))
+        assert np.all(c.objective <= opt.objective * (1 + 1e-6))
         assert all(scene.collision().report(q).ok for q in c.q)
     home = np.zeros(6)
     seq = sequence(cands, home, lim)
@@ -197,7 +197,7 @@ def test_a_job_on_plate_holes_is_verified_move_by_move():
     assert sorted(h.hole.name for h in jp.holes) == sorted(h.name for h in holes)
     assert jp.cycle_time <= jp.baseline["cycle_time_s"] * (1 + 1e-9) and jp.flips == 0
     for h in jp.holes:
-        assert h.deflection <= h.optimum * (1 + 1e-9)                  # tolerance 0: each hole at its optimum
+        assert h.deflection <= h.optimum * (1 + 1e-6)                  # tolerance 0 (REL_EPS): each hole at its optimum
         assert h.compensated and h.error_after < 1e-6 < h.error_before
         np.testing.assert_allclose(oracle.tcp_pose(h.q, tcp_xyz=(0, 0, 0.22))[:3, 3], h.hole.point, atol=1e-9)
     kinds = [m[0] for m in jp.moves]
@@ -316,3 +316,28 @@ def test_a_hole_s_own_depth_sets_its_feed():
     assert r.depth == pytest.approx(0.025) and r.diameter == pytest.approx(0.008)
     with pytest.raises(sp.InputError, match="depth"):
         sp.Hole(h.point, h.axis, depth=-0.01)
+
+
+@pytest.mark.parametrize("name", ["B3", "C2", "C3"])
+def test_the_tool_turned_about_its_axis_stays_a_candidate(name):
+    """At tolerance 0 the candidates are the postures as stiff as the optimum. Turning the drill about its
+    own axis (J6 by ±30°: the tool axis is J6's) leaves the hole, the axis and the axial load — so the
+    deflection — unchanged; such a twin must stay a candidate unless it collides (these were dropped
+    at random by a round-off-tight comparison)."""
+    prob = sp.load_problem(ROOT / "problems/drill_job.toml")
+    scene = prob.scenario
+    r = scene.robot
+    h = next(x for x in prob.holes if x.name == name)
+    opt = sp.plan_posture(scene, h, objective=prob.objective, baselines=False)
+    c = hole_candidates(scene, h, opt, prob.process.tolerance, 30.0)
+    T0 = oracle.tcp_pose(opt.q)
+    found = 0
+    for step in (np.pi / 6, -np.pi / 6):
+        twin = opt.q + np.array([0, 0, 0, 0, 0, step])
+        if not (r.lower[5] <= twin[5] <= r.upper[5]) or not scene.collision().report(twin).ok:
+            continue
+        Tt = oracle.tcp_pose(twin)
+        assert np.abs(Tt[:3, 3] - T0[:3, 3]).max() < 1e-12 and Tt[:3, 2] @ T0[:3, 2] > 1 - 1e-12
+        assert np.abs(c.q - twin).max(axis=1).min() < 1e-6
+        found += 1
+    assert found >= 1

@@ -82,7 +82,7 @@ def test_drill_job_problem_states_its_outcome(tmp_path):
     assert d["cycle_time_s"] == pytest.approx(44.97, abs=0.01)         # docs/job.md, README
     assert d["baseline"]["cycle_time_s"] == pytest.approx(46.24, abs=0.01)
     for h in d["holes"]:
-        assert h["deflection_m"] <= h["optimum_m"] * (1 + 1e-9)
+        assert h["deflection_m"] <= h["optimum_m"] * (1 + 1e-6)             # job.sequence.REL_EPS
         assert h["compensated"] and h["error_compensated_m"] < 1e-6 < h["error_uncompensated_m"]
     for f in ("job.csv", "job_trajectory.json", "job.ls", "result.json", "job_view.html", "job.png"):
         assert (tmp_path / f).is_file()

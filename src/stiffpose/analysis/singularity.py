@@ -113,12 +113,12 @@ def arm_measures(robot, q):
     wrist = np.empty(N)
     shoulder = np.full(N, np.nan)
     elbow = np.full(N, np.nan)
-    sg = robot.chain.sign
     geometric = robot.spherical_wrist
     for a in range(0, N, kin.CHUNK):             # blocks keep the temporaries in cache
         qb = q2[a:a + kin.CHUNK]
-        frame, (zs, ps) = kin.walk(robot.chain, qb, joints=True)
-        tcp[a:a + len(qb)] = frame[3].T
+        T, z, p = kin.chain_fk_axes(robot.chain, qb)
+        tcp[a:a + len(qb)] = T[:, :3, 3]
+        zs, ps = [z[:, i].T for i in range(6)], [p[:, i].T for i in range(6)]     # (3, b) each
         z4, z6 = zs[3], zs[5]
         wrist[a:a + len(qb)] = np.sqrt((z4[1] * z6[2] - z4[2] * z6[1]) ** 2 + (z4[2] * z6[0] - z4[0] * z6[2]) ** 2
                                        + (z4[0] * z6[1] - z4[1] * z6[0]) ** 2)
@@ -127,7 +127,7 @@ def arm_measures(robot, q):
         # wrist centre: the point of the J5 axis closest to (on) the J4 axis
         wc = closest_on_line(ps[4].T, zs[4].T, ps[3].T, zs[3].T).T
         p1, p2, p3 = ps[0], ps[1], ps[2]
-        z1 = zs[0] * sg[0]
+        z1 = zs[0]                                # J1's axis for increasing q1 (sign applied)
         d = wc - p1
         h = d - (d[0] * z1[0] + d[1] * z1[1] + d[2] * z1[2]) * z1
         shoulder[a:a + len(qb)] = np.sqrt(h[0] ** 2 + h[1] ** 2 + h[2] ** 2)

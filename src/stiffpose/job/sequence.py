@@ -18,8 +18,10 @@ from stiffpose.job.order import budget, tsp_order
 from stiffpose.job.timing import MotionLimits, move_times
 from stiffpose.planning.search import tool_frames
 
-#: relative slack on "within the tolerance of the optimum" (round-off of two evaluations)
-REL_EPS = 1e-9
+#: relative slack on "within the tolerance of the optimum": the refined optimum sits on its hole to
+#: the verifier's 1e-9 m, the candidates are exact IK solutions, so postures equivalent to the optimum
+#: (the tool turned about its axis) differ from it by ~1e-8 relative — 1e-9 dropped them at random
+REL_EPS = 1e-6
 
 
 @dataclass(frozen=True, eq=False)

@@ -12,8 +12,8 @@ A chain is held in one canonical form (``docs/conventions.md``)::
 - :mod:`~stiffpose.kinematics.structure` — what the geometry is (spherical wrist).
 """
 
-from stiffpose.kinematics.chain import (CHUNK, Chain, walk, chain_axes, chain_fk, chain_fk_jacobian, chain_frames,
-                                        chain_jacobian)
+from stiffpose.kinematics.chain import (CHUNK, Chain, chain_axes, chain_fk, chain_fk_axes, chain_fk_jacobian,
+                                        chain_frames, chain_jacobian)
 from stiffpose.kinematics.numeric import IK_TOL, dls_solve, numeric_ik, residuals
 from stiffpose.kinematics.opw import OPWParameters, opw_fk, opw_ik_raw
 from stiffpose.kinematics.opw_solve import check_opw_consistency, opw_ik, opw_ik_candidates
@@ -21,6 +21,6 @@ from stiffpose.kinematics.solutions import BRANCH_NAMES, TWO_PI, IKSolutions, pa
 from stiffpose.kinematics.structure import closest_on_line, spherical_wrist
 
 __all__ = ["BRANCH_NAMES", "CHUNK", "IK_TOL", "TWO_PI", "Chain", "IKSolutions", "OPWParameters",
-           "walk", "chain_axes", "chain_fk", "chain_fk_jacobian", "chain_frames", "chain_jacobian", "walk",
+           "chain_axes", "chain_fk", "chain_fk_axes", "chain_fk_jacobian", "chain_frames", "chain_jacobian",
            "check_opw_consistency", "closest_on_line", "dls_solve", "numeric_ik", "opw_fk", "opw_ik",
            "opw_ik_candidates", "opw_ik_raw", "pack_rows", "residuals", "spherical_wrist", "wind_rows"]

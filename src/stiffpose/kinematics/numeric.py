@@ -8,7 +8,7 @@ from stiffpose.checks import check_transform
 from stiffpose.frames import pose_error
 from stiffpose.kinematics.chain import Chain, chain_fk, chain_fk_jacobian
 from stiffpose.kinematics.opw import duplicates
-from stiffpose.kinematics.solutions import TWO_PI, IKSolutions, pack_rows, wind_rows
+from stiffpose.kinematics.solutions import TWO_PI, IKSolutions, wind_rows
 
 #: FK residual every returned IK solution satisfies [m] and [rad]
 IK_TOL = 1e-9
@@ -85,25 +85,17 @@ def check_targets(T) -> tuple[np.ndarray, tuple]:
     return T.reshape(-1, 4, 4), T.shape[:-2]
 
 
-def pack(chain, T2, packed, batch, complete, solver, verify):
-    """Turn padded ``(q, branch, valid)`` arrays into :class:`IKSolutions`."""
-    q_out, br_out, valid = packed
-    n = q_out.shape[-1]
-    M = q_out.shape[1]
-    if verify and M:
-        res = np.full(valid.shape, np.inf)
-        res[valid] = residuals(chain, T2[np.nonzero(valid)[0]], q_out[valid]).max(axis=1)
-        drop = valid & (res > IK_TOL)
-        if np.any(drop):
-            valid &= ~drop
-            q_out[drop] = np.nan
-            br_out[drop] = -1
-    if batch == ():
-        v = valid[0]
-        return IKSolutions(q_out[0][v], br_out[0][v], v[v], complete, solver)
-    return IKSolutions(q_out.reshape(batch + (M, n)), br_out.reshape(batch + (M,)),
-                       valid.reshape(batch + (M,)), complete, solver)
-
+def pack(chain, T2, compact, batch, complete, solver, verify):
+    """Turn compact ``(rows (R, n), branch (R,), per_target (B,))`` into :class:`IKSolutions`; with
+    ``verify`` drop the rows whose FK misses their target by more than :data:`IK_TOL`."""
+    rows, branch, per = compact
+    if verify and len(rows):
+        target = np.repeat(np.arange(per.size), per)
+        keep = residuals(chain, T2[target], rows).max(axis=1) <= IK_TOL
+        if not keep.all():
+            rows, branch = rows[keep], branch[keep]
+            per = np.bincount(target[keep], minlength=per.size)
+    return IKSolutions(rows, branch, per.reshape(batch), complete, solver, single=batch == ())
 
 
 def _converge(chain, T2, Q0, seeds):
@@ -161,6 +153,5 @@ def numeric_ik(chain: Chain, lower, upper, T, seeds: int = 64, rng=None, verify:
         ok = np.concatenate([ok, ok2], axis=1)
         ok &= ~duplicates(q, ok, tol=1e-7)
     sol, src, per = wind_rows(q, ok, lower, upper)
-    return pack(chain, T2, pack_rows([(sol, np.full(src.size, -1), per)], n), batch, False,
-                 "numeric-lm", verify)
+    return pack(chain, T2, (sol, np.full(src.size, -1), per), batch, False, "numeric-lm", verify)
 

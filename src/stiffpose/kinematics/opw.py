@@ -3,7 +3,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -30,6 +30,13 @@ class OPWParameters:
     c4: float
     offsets: np.ndarray
     sign_corrections: np.ndarray
+    #: (a1, a2, b, c1, c2, c3, c4) as one read-only array, for the compiled kernel (derived)
+    geometry: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self):
+        g = np.array([self.a1, self.a2, self.b, self.c1, self.c2, self.c3, self.c4], dtype=float)
+        g.flags.writeable = False
+        object.__setattr__(self, "geometry", g)
 
 
 def opw_fk(p: OPWParameters, theta) -> np.ndarray:

@@ -10,7 +10,11 @@ from stiffpose.frames import inv_transform
 from stiffpose.kinematics.chain import CHUNK, Chain, chain_axes, chain_fk
 from stiffpose.kinematics.numeric import IK_TOL, check_targets, dls_solve, pack, residuals
 from stiffpose.kinematics.opw import OPWParameters, duplicates, opw_fk, opw_ik_raw, wrist_family
-from stiffpose.kinematics.solutions import TWO_PI, pack_rows, wind_rows
+from stiffpose.kinematics.solutions import TWO_PI, wind_rows
+
+
+#: joint distance [rad] below which two solutions of a degenerate target are one (see _opw_block)
+FOLD_TOL = 1e-7
 
 
 def _polish(chain, T2, q, ok, suspect):
@@ -33,22 +37,54 @@ def _polish(chain, T2, q, ok, suspect):
 
 
 
-def _opw_block(chain, opw, Tc, pre, post, lower, upper):
-    """Closed-form candidates of one block of targets in public joint coordinates, polished,
-    singular wrists placed inside the limits, duplicates removed: ``(θ (b, 8, 6), ok (b, 8))``."""
-    th, suspect, singular = opw_ik_raw(opw, pre @ Tc @ post, lower, upper)
-    th += opw.offsets
-    th *= opw.sign_corrections
-    ok = ~np.isnan(th[..., 0])
+def _opw_block(chain, opw, Tc, frames, lower, upper):
+    """Closed-form candidates of one block of targets ``Tc (b, 4, 4)`` in public joint coordinates,
+    polished, singular wrists placed inside the limits, duplicates removed: ``(θ (b, 8, 6), ok (b, 8))``.
+    The compiled kernel does the closed form; the rare targets with the wrist centre on the J2 axis
+    go through the reference :func:`opw_ik_raw`."""
+    from stiffpose.kinematics import opw_fast as kf
+    th = np.empty((len(Tc), 8, 6))
+    fl = np.empty((len(Tc), 8), dtype=np.uint8)
+    seen = kf.candidates(opw.geometry, opw.sign_corrections, opw.offsets, frames[0], frames[1], Tc, th, fl)
+    ok = (fl & kf.OK) != 0
+    if not seen & (kf.SUSPECT | kf.SINGULAR | kf.FOLDED):           # the usual case: nothing to mend
+        return th, ok
+    suspect = (fl & kf.SUSPECT) != 0
+    singular = (fl & kf.SINGULAR) != 0
+    folded = np.flatnonzero((fl & kf.FOLDED).any(axis=1))
+    if folded.size and lower is not None:
+        pre, post = inv_transform(frames[0]), inv_transform(frames[1])
+        t, su, si = opw_ik_raw(opw, pre @ Tc[folded] @ post, lower, upper)
+        th[folded] = (t + opw.offsets) * opw.sign_corrections
+        suspect[folded], singular[folded] = su, si
+        ok = ~np.isnan(th[..., 0])
     if singular.any():
         ok &= ~wrist_family(th, singular & ok, opw, lower, upper)
-    ok = _polish(chain, Tc, th, ok, suspect)
+    if suspect.any():
+        ok = _polish(chain, Tc, th, ok, suspect)
     # branches coincide only at degenerate geometry (a fold of the arm triangle, the shoulder
-    # circle — both flagged suspect — or a singular wrist): compare just those targets
+    # circle — both flagged suspect — or a singular wrist): compare just those targets. At a fold
+    # the pose fixes the elbow only to ~√ε (the FK error is quadratic in it), so the two members
+    # can stay ~1e-8 rad apart with equal residuals: closer than FOLD_TOL counts as one solution
     deg = np.flatnonzero((suspect | singular).any(axis=1))
     if deg.size:
-        ok[deg] &= ~duplicates(th[deg], ok[deg])
+        ok[deg] &= ~duplicates(th[deg], ok[deg], tol=FOLD_TOL)
     return th, ok
+
+
+def _targets(T):
+    """Checked targets ``(N, 4, 4)`` (float64, contiguous) and their batch shape."""
+    from stiffpose.kinematics import opw_fast as kf
+    T2, batch = None, None
+    if type(T) is np.ndarray and T.dtype == np.float64 and T.ndim >= 2 and T.shape[-2:] == (4, 4):
+        T2 = np.ascontiguousarray(T.reshape(-1, 4, 4))
+        if kf.check_poses(T2) >= 0:
+            T2 = None                                    # the checker below names what is wrong
+        batch = T.shape[:-2]
+    if T2 is None:
+        T2, batch = check_targets(T)
+        T2 = np.ascontiguousarray(T2)
+    return T2, batch
 
 
 def opw_ik(chain: Chain, opw: OPWParameters, frames, lower, upper, T, verify: bool = False):
@@ -58,17 +94,21 @@ def opw_ik(chain: Chain, opw: OPWParameters, frames, lower, upper, T, verify: bo
     triangle; those candidates get a Newton polish.  ``verify=True``
     additionally checks every returned solution by FK (slower; the test suite
     does this over ≥ 10,000 poses).  Large batches are processed in blocks of
-    :data:`CHUNK` poses so that the work stays in cache.  ``frames`` =
-    ``(T_world_opwbase, T_opwflange_tip)`` from :func:`check_opw_consistency`.
+    :data:`CHUNK` poses, and only the solutions are kept (no padded array).
+    ``frames`` = ``(T_world_opwbase, T_opwflange_tip)`` from :func:`check_opw_consistency`.
     """
-    T2, batch = check_targets(T)
-    pre, post = inv_transform(frames[0]), inv_transform(frames[1])
-    parts = []
+    T2, batch = _targets(T)
+    lo, hi = np.ascontiguousarray(lower, float), np.ascontiguousarray(upper, float)
+    rows, branch, per = [], [], []
     for a in range(0, max(len(T2), 1), CHUNK):
-        th, ok = _opw_block(chain, opw, T2[a:a + CHUNK], pre, post, lower, upper)
-        sol, src, per = wind_rows(th, ok, lower, upper)
-        parts.append((sol, src % 8, per))
-    return pack(chain, T2, pack_rows(parts, chain.n), batch, True, "opw", verify)
+        th, ok = _opw_block(chain, opw, T2[a:a + CHUNK], frames, lo, hi)
+        sol, src, pt = wind_rows(th, ok, lo, hi)
+        rows.append(sol)
+        branch.append(src % 8)
+        per.append(pt)
+    one = len(rows) == 1
+    return pack(chain, T2, (rows[0], branch[0], per[0]) if one else
+                (np.concatenate(rows), np.concatenate(branch), np.concatenate(per)), batch, True, "opw", verify)
 
 
 def opw_ik_candidates(chain: Chain, opw: OPWParameters, frames, lower, upper, T):
@@ -81,14 +121,13 @@ def opw_ik_candidates(chain: Chain, opw: OPWParameters, frames, lower, upper, T)
     Jacobian nor the singularity measures, so a branch is feasible iff its
     representative is.
     """
-    T2, batch = check_targets(T)
-    pre, post = inv_transform(frames[0]), inv_transform(frames[1])
+    T2, batch = _targets(T)
     lo, hi = np.asarray(lower, float), np.asarray(upper, float)
     q_out = np.empty((len(T2), 8, 6))
     v_out = np.empty((len(T2), 8), dtype=bool)
     for a in range(0, len(T2), CHUNK):
         Tc = T2[a:a + CHUNK]
-        th, ok = _opw_block(chain, opw, Tc, pre, post, lo, hi)
+        th, ok = _opw_block(chain, opw, Tc, frames, lo, hi)
         with np.errstate(invalid="ignore"):
             qn = np.pi - np.mod(np.pi - th, TWO_PI)              # (−π, π]
             qn = np.where(qn < lo - 1e-12, qn + TWO_PI, qn)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -17,35 +18,81 @@ BRANCH_NAMES = tuple(f"{s}/{e}/{w}" for s in ("front", "back") for e in ("up", "
 class IKSolutions:
     """All inverse-kinematics solutions inside the joint limits.
 
-    For one target pose ``(4, 4)``: ``q`` is ``(m, n)`` [rad], ``branch`` ``(m,)``
-    and ``valid`` all True.  For a batch ``(..., 4, 4)``: ``q`` is padded to
-    ``(..., M, n)`` with NaN, ``branch`` ``(..., M)`` with −1 and ``valid``
-    ``(..., M)`` says which slots hold a solution.
+    Held compactly: ``rows (R, n)`` [rad] are every solution of every target, ordered by target,
+    ``row_branch (R,)`` their branches and ``counts`` (the batch shape) how many each target has;
+    :meth:`solutions` gives one target's rows.  For one target pose ``(4, 4)``: ``q`` is ``(m, n)``,
+    ``branch`` ``(m,)`` and ``valid`` all True.  For a batch ``(..., 4, 4)`` the padded view — ``q``
+    ``(..., M, n)`` with NaN, ``branch`` ``(..., M)`` with −1 and ``valid`` ``(..., M)`` saying which
+    slots hold a solution — is built at its first use (it can be many times larger than the rows
+    when a few targets have many windings; large-batch callers use ``rows`` / :meth:`solutions`).
 
     ``branch`` is the OPW arm/wrist branch, ``4·shoulder + 2·elbow + wrist``
     (see :data:`BRANCH_NAMES`); −1 for the numerical solver, which has no
     branch labels.  ``complete`` is True when the solver is guaranteed to have
     found every solution (analytic OPW), False for the numerical fallback.
+
+    >>> s = IKSolutions(np.zeros((3, 2)), np.array([0, 1, 0]), np.array([2, 0, 1]), True, "opw")
+    >>> s.q.shape, s.valid.sum(axis=-1).tolist(), s.solutions(2).shape
+    ((3, 2, 2), [2, 0, 1], (1, 2))
     """
 
-    q: np.ndarray
-    branch: np.ndarray
-    valid: np.ndarray
+    rows: np.ndarray
+    row_branch: np.ndarray
+    counts: np.ndarray
     complete: bool
     solver: str
+    single: bool = False
 
     def __len__(self) -> int:
-        return int(self.q.shape[0]) if self.q.ndim == 2 else int(self.valid.sum())
+        return int(self.rows.shape[0])
 
     @property
     def count(self) -> np.ndarray:
         """Number of solutions per target, ``(...)``."""
-        return self.valid.sum(axis=-1)
+        return self.counts
+
+    @cached_property
+    def offsets(self) -> np.ndarray:
+        """``(B + 1,)``: target i's rows are ``rows[offsets[i]:offsets[i + 1]]`` (flat target index)."""
+        return np.concatenate([[0], np.cumsum(np.ravel(self.counts))]).astype(np.int64)
+
+    @cached_property
+    def target(self) -> np.ndarray:
+        """``(R,)`` flat target index of every row."""
+        c = np.ravel(self.counts)
+        return np.repeat(np.arange(c.size), c)
+
+    def solutions(self, i) -> np.ndarray:
+        """Rows ``(m, n)`` of target ``i`` (a flat index or an index tuple into the batch shape)."""
+        k = int(np.ravel_multi_index(i, np.shape(self.counts))) if isinstance(i, tuple) else int(i)
+        o = self.offsets
+        return self.rows[o[k]:o[k + 1]]
+
+    @cached_property
+    def _padded(self):
+        if self.single:
+            m = len(self.rows)
+            return self.rows, self.row_branch, np.ones(m, dtype=bool)
+        c = np.ravel(self.counts)
+        q, br, valid = pack_rows([(self.rows, self.row_branch, c)], self.rows.shape[-1])
+        batch, M = np.shape(self.counts), q.shape[1]
+        return q.reshape(batch + (M, self.rows.shape[-1])), br.reshape(batch + (M,)), valid.reshape(batch + (M,))
+
+    @property
+    def q(self) -> np.ndarray:
+        return self._padded[0]
+
+    @property
+    def branch(self) -> np.ndarray:
+        return self._padded[1]
+
+    @property
+    def valid(self) -> np.ndarray:
+        return self._padded[2]
 
     def branch_names(self) -> list[str]:
         """Branch names of a single-pose result."""
         return [BRANCH_NAMES[b] if b >= 0 else "numeric" for b in np.ravel(self.branch)]
-
 
 
 def wind_rows(q: np.ndarray, ok: np.ndarray, lower, upper, tol: float = 1e-12):
@@ -69,35 +116,18 @@ def wind_rows(q: np.ndarray, ok: np.ndarray, lower, upper, tol: float = 1e-12):
     per_target : (B,) int
         Number of rows per target.
     """
+    from stiffpose.kinematics import opw_fast
+    q = np.ascontiguousarray(q, dtype=float)
     B, S, n = q.shape
-    lo = np.asarray(lower, dtype=float)
-    hi = np.asarray(upper, dtype=float)
-    qT = np.moveaxis(q, -1, 0).reshape(n, B * S)                 # joint-major, contiguous rows
-    with np.errstate(invalid="ignore"):
-        qmin = qT + TWO_PI * np.ceil((lo[:, None] - tol - qT) / TWO_PI)
-        cnt = np.floor((hi[:, None] + tol - qmin) / TWO_PI) + 1.0
-    cnt = np.where(np.isfinite(cnt) & ok.reshape(-1), np.maximum(cnt, 0.0), 0.0).astype(np.int64)
-    total = cnt.prod(axis=0)                                      # (B·S,)
-    per_target = total.reshape(B, S).sum(axis=1)
-    src = np.repeat(np.arange(B * S), total)
-    rem = np.arange(src.size) - (np.cumsum(total) - total)[src]  # index within the winding product
-    sol = np.empty((n, src.size))
-    for j in range(n):
-        qj = sol[j]
-        np.take(qmin[j], src, out=qj)
-        top = int(cnt[j].max(initial=1))
-        if top > 1:
-            cj = cnt[j][src]
-            if top == 2:                   # the usual case: bit arithmetic
-                m = cj - 1
-                wind = rem & m
-                rem = rem >> m
-            else:
-                wind, rem = rem % cj, rem // cj
-            qj += TWO_PI * wind
-        np.maximum(qj, lo[j], out=qj)
-        np.minimum(qj, hi[j], out=qj)
-    return sol.T, src, per_target
+    lo = np.ascontiguousarray(lower, dtype=float)
+    hi = np.ascontiguousarray(upper, dtype=float)
+    counts = np.empty((B, S), dtype=np.int64)
+    R = opw_fast.winding_counts(q, np.ascontiguousarray(ok, dtype=bool), lo, hi, tol, counts)
+    sol = np.empty((R, n))
+    src = np.empty(R, dtype=np.int64)
+    per_target = np.empty(B, dtype=np.int64)
+    opw_fast.winding_rows(q, counts, lo, hi, tol, sol, src, per_target)
+    return sol, src, per_target
 
 
 def pack_rows(parts, n: int):

@@ -121,9 +121,16 @@ def _build(robot, objective: str):
     return ca.nlpsol("posture", "ipopt", nlp, opts)
 
 
+#: IPOPT outcomes whose last iterate is kept: it stopped at a point it could not improve (tol 1e-12
+#: is below what a square root in the objective — upper_bound — lets it certify). The caller verifies
+#: every refined posture exactly and keeps it only if it beats the sampled one
+CONVERGED_ENOUGH = ("Search_Direction_Becomes_Too_Small", "Solved_To_Acceptable_Level")
+
+
 def refine(robot, q0, point, axis, cos_tilt, thrust, torque, objective, limits, lateral: float = 0.0,
            ellipsoid=None):
-    """IPOPT from ``q0``; returns ``(q, status)`` (q None if the solver did not succeed).  ``objective``
+    """IPOPT from ``q0``; returns ``(q, status)`` (q None if the solver did not succeed or stop at a point
+    it could not improve, :data:`CONVERGED_ENOUGH`).  ``objective``
     "norm", "lateral", "worst_case", "upper_bound", "expected_disc" (with the lateral fraction
     ``lateral``) or "expected_ellipsoid" (``ellipsoid (3, 3)`` [N], world)."""
     solver = _build(robot, objective)
@@ -146,6 +153,6 @@ def refine(robot, q0, point, axis, cos_tilt, thrust, torque, objective, limits, 
         return None, f"ipopt error: {exc}"
     st = solver.stats()
     status = st.get("return_status", "")
-    if not st.get("success", False):
+    if not st.get("success", False) and status not in CONVERGED_ENOUGH:
         return None, status
     return np.asarray(sol["x"]).ravel(), status
