@@ -211,8 +211,8 @@ def test_ik_bad_input(robot, bad, msg):
 # ---------------------------------------------------------------- the one-pose compiled path
 @pytest.mark.parametrize("name", ["fanuc_m10ia", "abb_irb2400", "urdf"])
 def test_one_pose_path_equals_the_batched_walk(name, root):
-    """fk / jacobian / fk_jacobian of one joint vector (compiled kernels) equal the batched numpy walk
-    bit for bit, with a tool and a base, for arrays, lists of floats and of numpy scalars; the URDF's FK
+    """fk / jacobian / fk_jacobian of one joint vector equal the same pose inside a batch bit for bit
+    (one kernel serves both), with a tool and a base, for arrays, lists of floats and of numpy scalars; the URDF's FK
     by the oracle too."""
     from stiffpose.frames import xyz_rpy_to_transform
     r = sp.load_robot(root / "scenarios/robots/fanuc_m10ia/m10ia.urdf" if name == "urdf" else name)
@@ -234,3 +234,24 @@ def test_one_pose_path_equals_the_batched_walk(name, root):
                      (np.zeros(6, dtype=np.float32) + np.inf, "finite")):
         with pytest.raises(ValueError, match=msg):
             r.fk(bad)
+
+
+def test_vectorised_sin_cos_is_libm_to_one_ulp():
+    """The kernel's polynomial sines and cosines against math.sin / math.cos: random angles, multiples
+    of π/4 (quadrant edges) and their neighbours; and the libm fallback beyond its range."""
+    import math
+    from stiffpose.kinematics import fast
+    rng = np.random.default_rng(0)
+    x = np.concatenate([rng.uniform(-30, 30, 10 ** 6), np.arange(-200, 201) * np.pi / 4,
+                        np.arange(-200, 201) * np.pi / 4 + 1e-13, rng.uniform(-1e5, 1e5, 1000)])
+    s, c = np.empty_like(x), np.empty_like(x)
+    fast._sincos(x, s, c)
+    ref_s = np.array([math.sin(v) for v in x])
+    ref_c = np.array([math.cos(v) for v in x])
+    assert np.abs(s - ref_s).max() <= 2.3e-16 and np.abs(c - ref_c).max() <= 2.3e-16
+    # FK beyond TRIG_RANGE takes libm and still equals the wound-back pose
+    r = sp.load_robot("fanuc_m10ia")
+    q = np.array([0.3, -0.2, 0.1, 0.4, 0.5, 0.6])
+    far = q.copy()
+    far[5] += 2 * np.pi * 2 ** 20                                      # |θ6| ≈ 6.6e6 rad
+    assert np.abs(r.fk(far) - r.fk(q)).max() < 1e-8
