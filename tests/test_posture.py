@@ -43,9 +43,9 @@ def test_collision_bounds_are_conservative_and_decisions_exact(cell):
         poses = cs.body_poses(q[i])
         ex = cs._objects(poses, "exact")
         for k, (a, b) in enumerate(cs.obstacle_pairs):
-            assert lo[i, k] <= cs._dist(ex[a], cs._static_obj[b]) + 1e-9
+            assert lo[i, k] <= cs.distance(ex[a], cs.static_objects[b]) + 1e-9
         for k, (a, b) in enumerate(cs.self_pairs):
-            assert ls[i, k] <= cs._dist(ex[a], ex[b]) + 1e-9
+            assert ls[i, k] <= cs.distance(ex[a], ex[b]) + 1e-9
         agree.append(cs.feasible(q[i], (lo[i], ls[i])) == cs.report(q[i]).ok)
     assert all(agree)
 
@@ -252,8 +252,8 @@ def test_report_equals_all_pairs_on_the_meshes(cell):
     for q in np.random.default_rng(3).uniform(cell.robot.lower, cell.robot.upper, (40, 6)):
         rep = cs.report(q)
         ex = cs._objects(cs.body_poses(q), "exact")
-        allo = min(cs._dist(ex[i], cs._static_obj[j]) for i, j in cs.obstacle_pairs)
-        alls = min(cs._dist(ex[i], ex[j]) for i, j in cs.self_pairs)
+        allo = min(cs.distance(ex[i], cs.static_objects[j]) for i, j in cs.obstacle_pairs)
+        alls = min(cs.distance(ex[i], ex[j]) for i, j in cs.self_pairs)
         assert rep.clearance == allo and rep.self_distance == alls
 
 
@@ -291,7 +291,11 @@ def test_an_infeasible_hole_is_diagnosed_stage_by_stage(cell):
     r = sp.plan_posture(cell, sp.Hole([0.70, 0.30, 0.70], [0, 0, -1], thrust=100.0))
     m = re.match(r"only colliding: (\d+) postures of 12 tool frames keep the limits and margins", r.reason)
     assert m and int(m.group(1)) > 0, r.reason
-    assert "fixture block" in r.reason and "penetration up to" in r.reason
+    # inside the block: the tool's own axis runs through it (collision.core), whatever the branch or turn
+    assert "the tool's own axis runs through 'fixture block' at every tool direction" in r.reason, r.reason
+    # beside the fixture, drilling sideways: the forearm hits the table and the block (pairs examined exactly)
+    b = sp.plan_posture(cell, sp.Hole([1.086, 0.816, 0.618], [0.346, 0.934, 0.09], thrust=100.0))
+    assert re.search(r"link_4 ↔ (worktable|fixture block) in \d+ of 12 examined \(penetration up to", b.reason), b.reason
     s = sp.plan_posture(cell, sp.Hole([0.32, 0.0, 1.2], [1, 0, 0], thrust=100.0))
     assert re.search(r"postures per margin: wrist \d+, shoulder \d+, elbow \d+", s.reason), s.reason
     # the oracle: every in-limit IK solution of a 12-turn sample at this hole collides with the fixture block

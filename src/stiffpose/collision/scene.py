@@ -44,10 +44,10 @@ class CollisionScene:
         for g in tool:
             self.bodies.append(make_body(g.name, robot.n, -1, g.T, g.size, g.mesh))
         self.static = [make_body(g.name, -1, -1, g.T, g.size, g.mesh) for g in obstacles]
-        self._static_obj = []
+        self.static_objects = []
         import fcl
         for b in self.static:
-            self._static_obj.append(fcl.CollisionObject(b.exact, fcl_transform(b.T_local)))
+            self.static_objects.append(fcl.CollisionObject(b.exact, fcl_transform(b.T_local)))
         self._static_hull = [fcl.CollisionObject(b.hull, fcl_transform(b.T_local)) for b in self.static]
         moving = [i for i, b in enumerate(self.bodies) if b.link >= 1]
         self.obstacle_pairs = [(i, j) for i in moving for j in range(len(self.static))]
@@ -177,7 +177,7 @@ class CollisionScene:
             if b.link == 0 and fcl.collide(fcl.CollisionObject(b.exact, fcl_transform(poses[i])), obj, req(),
                                            fcl.CollisionResult()):
                 return b.name
-        for s, so in zip(self.static, self._static_obj):
+        for s, so in zip(self.static, self.static_objects):
             if fcl.collide(so, obj, req(), fcl.CollisionResult()):
                 return s.name
         return None
@@ -188,7 +188,8 @@ class CollisionScene:
         return LazyObjects(self.bodies, poses, kind)
 
     @staticmethod
-    def _dist(o1, o2) -> float:
+    def distance(o1, o2) -> float:
+        """FCL distance [m] of two collision objects, 0 when they touch or overlap."""
         import fcl
         d = fcl.distance(o1, o2, fcl.DistanceRequest(), fcl.DistanceResult())
         return max(float(d), 0.0) if d >= 0 else 0.0
@@ -222,11 +223,11 @@ class CollisionScene:
                     continue
                 if hull is None:
                     hull = self._objects(poses, "hull")
-                if passes(self._dist(hull[i], self._static_hull[j] if static else hull[j])):
+                if passes(self.distance(hull[i], self._static_hull[j] if static else hull[j])):
                     continue
                 if exact is None:
                     exact = self._objects(poses, "exact")
-                if not passes(self._dist(exact[i], self._static_obj[j] if static else exact[j])):
+                if not passes(self.distance(exact[i], self.static_objects[j] if static else exact[j])):
                     return False
         return True
 
@@ -238,9 +239,9 @@ class CollisionScene:
         i, j = (self.obstacle_pairs if static else self.self_pairs)[k]
         for kind in ("hull", "exact"):
             a = fcl.CollisionObject(getattr(self.bodies[i], kind), fcl_transform(poses[i]))
-            b = ((self._static_hull if kind == "hull" else self._static_obj)[j] if static else
+            b = ((self._static_hull if kind == "hull" else self.static_objects)[j] if static else
                  fcl.CollisionObject(getattr(self.bodies[j], kind), fcl_transform(poses[j])))
-            d = self._dist(a, b)
+            d = self.distance(a, b)
             if kind == "hull" and d >= threshold and d > 0:
                 return d
         return d
@@ -266,13 +267,13 @@ class CollisionScene:
         def minimum(pairs, static):
             if not pairs:
                 return np.inf, ("", "")
-            lb = [self._dist(hull[i], self._static_hull[j] if static else hull[j]) for i, j in pairs]
+            lb = [self.distance(hull[i], self._static_hull[j] if static else hull[j]) for i, j in pairs]
             best, who = np.inf, ("", "")
             for k in np.argsort(lb):
                 if lb[k] > best:
                     break
                 i, j = pairs[k]
-                d = self._dist(ex[i], self._static_obj[j] if static else ex[j])
+                d = self.distance(ex[i], self.static_objects[j] if static else ex[j])
                 if d < best:
                     best = d
                     who = (self.bodies[i].name, self.static[j].name if static else self.bodies[j].name)

@@ -80,10 +80,15 @@ def _reach(robot) -> float:
                  + np.linalg.norm(robot.T_world_base[:3, 3]))
 
 
-def _reason(scene, hole, dirs) -> str:
+#: postures whose violated pairs an infeasible hole's diagnosis computes exactly
+EXAMINED = 12
+
+
+def _reason(scene, hole, dirs, blocked=None) -> str:
     """Name what failed for an infeasible hole, with the counts of each stage: tool frames sampled (each
     direction × 12 turns about the axis), in reach, in the joint limits, in the singularity margins, and
-    the colliding pairs (obstacle named, how often, the deepest penetration)."""
+    the colliding pairs (obstacle named, how often, the deepest penetration). ``blocked (D,)``: the
+    obstacle each direction's tool axis runs through (−1 none; :func:`collision.core.blocked_directions`)."""
     from collections import Counter
     from stiffpose.collision.nearest import violations
     r = scene.robot
@@ -113,17 +118,26 @@ def _reason(scene, hole, dirs) -> str:
         return (f"only singular: {len(qv)} in-limit postures of {n}, every one violates a singularity margin "
                 f"(postures per margin: {', '.join(counts)})")
     qm = qv[ok]
+    head = (f"only colliding: {len(qm)} postures of {n} keep the limits and margins, every one collides or "
+            f"comes closer than the {scene.clearance * 1e3:.0f} mm clearance — ")
+    if blocked is not None and len(blocked) and np.all(blocked >= 0):
+        names = Counter(scene.collision().static[j].name for j in blocked)
+        what = ", ".join(f"{k!r}" + (f" ({c} of {len(blocked)} directions)" if len(names) > 1 else "")
+                         for k, c in names.most_common())
+        return head + (f"the tool's own axis runs through {what} at every tool direction, so no branch or "
+                       f"turn about the axis can clear it: is the hole inside the part or fixture, or does "
+                       f"its axis point out of the part instead of into it?")
     pairs, deepest = Counter(), {}
-    for x in qm[:: max(1, len(qm) // 48)]:                      # at most ~48 postures examined exactly
+    sample = qm[np.unique(np.linspace(0, len(qm) - 1, min(len(qm), EXAMINED)).round().astype(int))]
+    for x in sample:                                   # a spread of postures examined exactly
         for a, b, d, depth in violations(scene.collision(), x):
             pairs[(a, b)] += 1
             deepest[(a, b)] = max(deepest.get((a, b), 0.0), depth if depth > 0 else -d)
-    worst = "; ".join(f"{a} ↔ {b} in {c}" + (f" (penetration up to {deepest[(a, b)] * 1e3:.1f} mm)"
-                                                if deepest[(a, b)] > 0 else
-                                                f" (closest {-deepest[(a, b)] * 1e3:.1f} mm)")
+    worst = "; ".join(f"{a} ↔ {b} in {c} of {len(sample)} examined"
+                      + (f" (penetration up to {deepest[(a, b)] * 1e3:.1f} mm)" if deepest[(a, b)] > 0 else
+                         f" (closest {-deepest[(a, b)] * 1e3:.1f} mm)")
                       for (a, b), c in pairs.most_common(3))
-    return (f"only colliding: {len(qm)} postures of {n} keep the limits and margins, every one collides or "
-            f"comes closer than the {scene.clearance * 1e3:.0f} mm clearance — {worst or 'see the report'}")
+    return head + (worst or "see the report")
 
 
 def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0.0,
@@ -233,7 +247,7 @@ def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0
         baselines = {}
     n_cand = int(sr.feas.any(axis=1).sum())
     if best is None:
-        return PostureResult(Status.INFEASIBLE, _reason(scene, hole, dirs) if diagnose else
+        return PostureResult(Status.INFEASIBLE, _reason(scene, hole, dirs, sr.blocked) if diagnose else
                              "no feasible posture (not diagnosed)", hole, objective, baselines=baselines,
                              tilt_deg=float(tilt_deg), candidates=n_cand)
     obj, di, s, q, g = best

@@ -7,6 +7,7 @@ import numpy as np
 
 from stiffpose.analysis.objectives import on_axis_tool, predicted_objective
 from stiffpose.analysis.singularity import within_margins
+from stiffpose.collision.core import blocked_directions, core_hits_arm
 from stiffpose.frames import abg_to_matrix, rot_z, transform
 
 #: γ search step for clearance [deg]
@@ -59,7 +60,9 @@ class Search:
         self.q = q.reshape(D, G, S, -1)
         self.valid = valid.reshape(D, G, S)
         self.branch = np.asarray(br).reshape(D, G, S)
-        feas = self.valid.copy()
+        # directions whose tool axis runs through an obstacle fail in every branch and γ (collision.core)
+        self.blocked = blocked_directions(self.cs, hole.point, dirs)
+        feas = self.valid & (self.blocked < 0)[:, None, None]
         if feas.any():
             feas[feas] = within_margins(self.robot, self.q[feas], scene.singularity)
         self.feas = feas
@@ -86,6 +89,10 @@ class Search:
                 self._lb_cache[g] = (lo[k], ls[k])
         return self._lb_cache[(d, s)]
 
+    def _T(self, d: int, gamma: float) -> np.ndarray:
+        """The tool frame of direction ``d`` turned by ``gamma`` [rad] about its axis, at the hole."""
+        return transform(self.R0[d] @ rot_z(gamma), self.hole.point)
+
     def postures(self, d: int, s: int, gammas: np.ndarray):
         """In-limit, margin-feasible postures of branch slot ``s`` at direction ``d`` for γ values."""
         R = self.R0[d] @ rot_z(gammas)
@@ -106,44 +113,47 @@ class Search:
         arm_key = (d, s, "arm")
         if self._memo.get(arm_key) is False:
             return None
+        split = self.on_axis
+        if split and arm_key not in self._memo and self.feas[d, 0, s]:
+            # the arm (link_1 … link_5) is the same for every γ: one check of the sampled
+            # γ = 0 posture decides the group (its sphere bounds come from one batched call);
+            # so does the tool's axis core against the arm (collision.core)
+            lo1, ls1 = self._arm_bounds(d, s)
+            self._memo[arm_key] = (self.cs.feasible(self.q[d, 0, s], (lo1, ls1), part="arm")
+                                   and core_hits_arm(self.cs, self.q[d, 0, s], self._T(d, 0.0)) is None)
+            if not self._memo[arm_key]:
+                return None
+        seen = self._memo.setdefault((d, s), {})        # γ (rounded) → posture or None, this (d, s)
+        keys = np.round(np.asarray(gammas, float), 9).tolist()
         todo = []
-        for g in gammas:
-            key = (d, s, round(float(g), 9))
-            if key in self._memo:
-                if self._memo[key] is not None:
-                    return self._memo[key]
+        for g, key in zip(gammas, keys):
+            if key in seen:
+                if seen[key] is not None:
+                    return seen[key]
                 continue
             todo.append(g)
         todo = np.asarray(todo, float)
-        split = self.on_axis
-        if split and arm_key not in self._memo and len(todo) and self.feas[d, 0, s]:
-            # the arm (link_1 … link_5) is the same for every γ: one check of the sampled
-            # γ = 0 posture decides the group (its sphere bounds come from one batched call)
-            lo1, ls1 = self._arm_bounds(d, s)
-            self._memo[arm_key] = self.cs.feasible(self.q[d, 0, s], (lo1, ls1), part="arm")
-            if not self._memo[arm_key]:
-                return None
         for a in range(0, len(todo), LB_CHUNK):
             gg = todo[a:a + LB_CHUNK]
             q, ok = self.postures(d, s, gg)
             idx = np.flatnonzero(ok)
             if idx.size:
                 lo, ls = self.cs.lower_bounds(q[idx])
-            for j, g in enumerate(gg):
-                key = (d, s, round(float(g), 9))
+            for j, (g, key) in enumerate(zip(gg, np.round(gg, 9).tolist())):
                 if not ok[j]:
-                    self._memo[key] = None
+                    seen[key] = None
                     continue
                 r = int(np.searchsorted(idx, j))
                 lb = (lo[r], ls[r])
                 if split and arm_key not in self._memo:
-                    self._memo[arm_key] = self.cs.feasible(q[j], lb, part="arm")
+                    self._memo[arm_key] = (self.cs.feasible(q[j], lb, part="arm")
+                                           and core_hits_arm(self.cs, q[j], self._T(d, float(g))) is None)
                     if not self._memo[arm_key]:
                         return None
                 if self.cs.feasible(q[j], lb, part="wrist" if split else "all"):
-                    self._memo[key] = (q[j], float(g))
-                    return self._memo[key]
-                self._memo[key] = None
+                    seen[key] = (q[j], float(g))
+                    return seen[key]
+                seen[key] = None
         return None
 
 

@@ -1,0 +1,166 @@
+"""Proofs that a tool direction — or a direction and arm branch — cannot work, from the part of the
+tool that no turn about its axis moves.
+
+Turning the tool about its axis (γ) moves every tool point except those on the axis; a cylinder
+about the axis inside a tool box is the same solid at every γ. So:
+
+* along a direction d, the tool's axis core sits at the same place in every posture (any branch,
+  any γ); if it comes closer to an obstacle than the clearance, every posture along d fails
+  (:func:`blocked_directions`: an infeasible hole inside a fixture, or one whose axis points out of
+  the part);
+* with the TCP on J6's axis, γ turns only J6: the arm up to link_5 stands still, and if the core
+  cylinder touches one of the arm's links, every γ of that (direction, branch) fails
+  (:func:`core_hits_arm`: a wrist folded back into its own forearm).
+
+One test replaces an exhaustive search over branches and 144 γ values. The core is built from tool
+boxes with a face normal along the axis (the usual spindle, chuck and drill); mesh tool bodies
+give no core and the search decides as before. Obstacles and links are tested on their exact
+geometry (python-fcl), so a blocked verdict is exact.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from stiffpose.collision.geometry import ADJACENT, fcl_transform
+from stiffpose.frames import transform
+
+#: tolerance for "the axis is along a box axis" [-]
+EPS = 1e-9
+#: the core is inset this far inside its box [m], so a core that FCL finds touching a body is
+#: inside the box by more than FCL's precision: the box itself then certainly touches it
+INSET = 1e-6
+
+
+def core_cylinders(cs) -> list[tuple[float, float, float]]:
+    """Cylinders about the tool axis inside the tool boxes: ``(radius, t0, t1)`` [m] with the axis
+    running from ``t0`` to ``t1`` along the TCP's z (negative: behind the tip).
+
+    >>> import stiffpose as sp
+    >>> s = sp.load_scenario(sp.data_root() / "scenarios/cells/m10ia_drilling_cell.toml")
+    >>> [tuple(round(v, 3) for v in c) for c in core_cylinders(s.collision())]
+    [(0.045, -0.22, -0.07), (0.015, -0.07, -0.02)]
+    """
+    r = cs.robot
+    T_tcp = r.T_flange_tcp
+    o, z = T_tcp[:3, 3], T_tcp[:3, 2]
+    out = []
+    for b in cs.bodies:
+        if b.link != r.n or b.mesh_index >= 0 or b.box_half is None:
+            continue
+        R, c = b.T_local[:3, :3], b.T_local[:3, 3]
+        po, dz = R.T @ (o - c), R.T @ z                  # the axis in the box frame: po + t dz
+        k = int(np.argmax(np.abs(dz)))
+        if abs(abs(dz[k]) - 1.0) > EPS:                  # axis not along a box axis: no simple core
+            continue
+        others = [i for i in range(3) if i != k]
+        radius = min(b.box_half[i] - abs(po[i]) for i in others)
+        t0, t1 = sorted(((-b.box_half[k] - po[k]) / dz[k], (b.box_half[k] - po[k]) / dz[k]))
+        if radius > 2 * INSET and t1 - t0 > 2 * INSET:
+            out.append((float(radius - INSET), float(t0 + INSET), float(t1 - INSET)))
+    return out
+
+
+def _cores(cs, T_tcp):
+    """FCL objects of the core cylinders with the TCP at ``T_tcp (4, 4)``."""
+    import fcl
+    out = []
+    for radius, t0, t1 in core_cylinders(cs):
+        T = T_tcp @ transform(np.eye(3), [0.0, 0.0, 0.5 * (t0 + t1)])
+        out.append(fcl.CollisionObject(fcl.Cylinder(radius, t1 - t0), fcl_transform(T)))
+    return out
+
+
+def _fails(cs, a, b, static: bool) -> bool:
+    """The pair (a, b) violates the clearance (static; by more than :data:`INSET`) or touches (self) —
+    so the tool box around the core fails :meth:`CollisionScene.feasible` too."""
+    d = cs.distance(a, b)
+    return (d < cs.clearance - INSET or d <= 0.0) if static else d <= 0.0
+
+
+def _frame_along(d) -> np.ndarray:
+    """A rotation whose z-axis is the unit vector ``d`` (the core is symmetric about z: any will do)."""
+    z = np.asarray(d, float) / np.linalg.norm(d)
+    x = np.cross([0.0, 1.0, 0.0] if abs(z[1]) < 0.9 else [1.0, 0.0, 0.0], z)
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(z, x), z])
+
+
+def _lower_bounds(cs, point, dirs, cyl, samples: int = 9) -> np.ndarray:
+    """``(D, C, J)`` lower bounds [m] on the distance of core cylinder c along direction d to static
+    body j: the nearest of ``samples`` axis points (box distance, or covering spheres for a mesh)
+    minus half their spacing and the radius."""
+    D, J = len(dirs), len(cs.static)
+    out = np.empty((D, len(cyl), J))
+    for c, (radius, t0, t1) in enumerate(cyl):
+        t = np.linspace(t0, t1, samples)
+        slack = 0.5 * (t1 - t0) / (samples - 1) + radius
+        P = point[None, None] + t[None, :, None] * dirs[:, None]                 # (D, K, 3)
+        for j, b in enumerate(cs.static):
+            R, o = b.T_local[:3, :3], b.T_local[:3, 3]
+            x = (P - o) @ R
+            if b.box_half is not None:
+                gap = np.linalg.norm(np.maximum(np.abs(x) - b.box_half, 0.0), axis=-1)
+            else:
+                gap = (np.linalg.norm(x[:, :, None] - b.centres[None, None], axis=-1) - b.radii).min(axis=-1)
+            out[:, c, j] = gap.min(axis=1) - slack
+    return out
+
+
+def blocked_directions(cs, point, dirs) -> np.ndarray:
+    """For each tool direction ``dirs (D, 3)`` drilling ``point (3,)``: the index of an obstacle the
+    tool's axis core comes closer to than the clearance (so every posture along that direction
+    fails), −1 where none does. ``(D,)`` int. Cheap bounds clear most (direction, obstacle) pairs;
+    FCL decides the rest on the exact geometry.
+
+    >>> import stiffpose as sp
+    >>> s = sp.load_scenario(sp.data_root() / "scenarios/cells/m10ia_drilling_cell.toml")
+    >>> blocked_directions(s.collision(), [0.75, -0.2, 0.55], np.array([[0, 0, -1.0], [0, 0, 1.0]])).tolist()
+    [-1, 0]
+    """
+    import fcl
+    dirs = np.asarray(dirs, float).reshape(-1, 3)
+    dirs = dirs / np.linalg.norm(dirs, axis=1, keepdims=True)
+    point = np.asarray(point, float)
+    D = len(dirs)
+    hit = np.full(D, -1)
+    cyl = core_cylinders(cs)
+    if not D or not cyl or not cs.static:
+        return hit
+    maybe = _lower_bounds(cs, point, dirs, cyl) < cs.clearance                       # (D, C, J)
+    shapes = [(fcl.Cylinder(r, t1 - t0), 0.5 * (t0 + t1)) for r, t0, t1 in cyl]
+    for d in np.flatnonzero(maybe.any(axis=(1, 2))):
+        R = _frame_along(dirs[d])
+        for j in np.flatnonzero(maybe[d].any(axis=0)):
+            for c in np.flatnonzero(maybe[d, :, j]):
+                shape, mid = shapes[c]
+                obj = fcl.CollisionObject(shape, fcl_transform(transform(R, point + mid * dirs[d])))
+                if _fails(cs, obj, cs.static_objects[j], True):
+                    hit[d] = j
+                    break
+            if hit[d] >= 0:
+                break
+    return hit
+
+
+def core_hits_arm(cs, q, T_tcp) -> str | None:
+    """The arm link (fixed while J6 turns) that the core cylinders touch with the robot at ``q (6,)``
+    and the TCP at ``T_tcp``, or None. Only links the self-collision rule pairs with the tool, the
+    forearm first; a link's convex hull clears most of them before its exact mesh is asked."""
+    import fcl
+    last = cs.robot.n
+    arm = [i for i, b in enumerate(cs.bodies) if 0 <= b.link and last - b.link >= ADJACENT]
+    if not arm:
+        return None
+    cores = _cores(cs, T_tcp)
+    if not cores:
+        return None
+    poses = cs.body_poses(q)
+    for i in sorted(arm, key=lambda k: -cs.bodies[k].link):
+        b = cs.bodies[i]
+        tf = fcl_transform(poses[i])
+        hull = fcl.CollisionObject(b.hull, tf)
+        near = [c for c in cores if cs.distance(c, hull) <= 0.0]
+        if near and any(_fails(cs, c, fcl.CollisionObject(b.exact, tf), False) for c in near):
+            return b.name
+    return None
