@@ -1,4 +1,5 @@
 import numpy as np
+import pytest
 from typer.testing import CliRunner
 
 import stiffpose as sp
@@ -26,18 +27,24 @@ def test_reach_bound(robot):
     assert np.linalg.norm(c.points - j2, axis=1).max() <= 0.6 + np.hypot(0.64, 0.2) + 0.1 + 1e-9
 
 
-def test_capability_map_against_brute_force(robot):
-    m = sp.capability_map(robot, voxel=0.5, directions=12)
+@pytest.mark.parametrize("limits", [None, sp.SingularityLimits(wrist_deg=30.0, shoulder_m=0.3, elbow_deg=25.0)])
+def test_capability_map_against_brute_force(robot, limits):
+    """The compiled reachability test (closed-form margins) against every IK solution with the geometric
+    margins, voxel by voxel (the defaults, and wide margins so that each one decides some cells)."""
+    m = sp.capability_map(robot, voxel=0.25, directions=12, limits=limits)
     dirs = m.directions
+    lim = sp.SingularityLimits() if limits is None else limits
     g = np.random.default_rng(0)
-    for i in g.choice(len(m.centres), 4, replace=False):
+    idx = g.choice(len(m.centres), 40, replace=False)
+    for i in idx:
         hits = 0
         for d in dirs:
             a, b = np.arctan2(d[1], d[0]), np.arcsin(d[2])
             R = sp.abg_to_matrix(a, b, 0.0)
             sols = robot.ik(sp.frames.transform(R, m.centres[i]))
-            hits += bool(len(sols) and sp.singularity_margins(robot, sols.q).ok().any())
-        assert m.fraction[i] == hits / len(dirs)
+            hits += bool(len(sols) and sp.singularity_margins(robot, sols.q).ok(lim).any())
+        assert m.fraction[i] == hits / len(dirs), (i, m.centres[i])
+    assert 0 < m.fraction[idx].mean() < 1
 
 
 def test_capability_map_saves_npz(robot, tmp_path):

@@ -29,7 +29,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from stiffpose import kinematics as kin
-from stiffpose.kinematics.structure import closest_on_line
 from stiffpose.checks import check_array
 from stiffpose.errors import InputError
 
@@ -96,7 +95,8 @@ class SingularityMargins:
 
 
 def arm_measures(robot, q):
-    """TCP positions and the singularity measures in one blocked walk of the chain.
+    """TCP positions and the singularity measures in one walk of the chain (compiled:
+    :mod:`stiffpose.analysis.measures_fast`).
 
     ``q (..., 6)`` → ``tcp (..., 3)`` [m], ``wrist (...)`` [-], ``shoulder (...)`` [m],
     ``elbow (...)`` [rad] (see :func:`singularity_margins`; shoulder and elbow NaN for a
@@ -105,42 +105,17 @@ def arm_measures(robot, q):
     """
     if robot.n != 6:
         raise InputError(f"robot {robot.name!r}: singularity measures need 6 joints, it has {robot.n}")
+    from stiffpose.analysis.measures_fast import measures
     q = np.asarray(q, float)
     batch = q.shape[:-1]
-    q2 = np.nan_to_num(q.reshape(-1, 6))
+    q2 = np.ascontiguousarray(np.nan_to_num(q.reshape(-1, 6)))
+    (T, _, ZP, _), _ = kin.chain_walk(robot.chain, q2, axes=True)
     N = len(q2)
-    tcp = np.empty((N, 3))
+    tcp = T[:, :3, 3]
     wrist = np.empty(N)
     shoulder = np.full(N, np.nan)
     elbow = np.full(N, np.nan)
-    geometric = robot.spherical_wrist
-    for a in range(0, N, kin.CHUNK):             # blocks keep the temporaries in cache
-        qb = q2[a:a + kin.CHUNK]
-        T, z, p = kin.chain_fk_axes(robot.chain, qb)
-        tcp[a:a + len(qb)] = T[:, :3, 3]
-        zs, ps = [z[:, i].T for i in range(6)], [p[:, i].T for i in range(6)]     # (3, b) each
-        z4, z6 = zs[3], zs[5]
-        wrist[a:a + len(qb)] = np.sqrt((z4[1] * z6[2] - z4[2] * z6[1]) ** 2 + (z4[2] * z6[0] - z4[0] * z6[2]) ** 2
-                                       + (z4[0] * z6[1] - z4[1] * z6[0]) ** 2)
-        if not geometric:
-            continue
-        # wrist centre: the point of the J5 axis closest to (on) the J4 axis
-        wc = closest_on_line(ps[4].T, zs[4].T, ps[3].T, zs[3].T).T
-        p1, p2, p3 = ps[0], ps[1], ps[2]
-        z1 = zs[0]                                # J1's axis for increasing q1 (sign applied)
-        d = wc - p1
-        h = d - (d[0] * z1[0] + d[1] * z1[1] + d[2] * z1[2]) * z1
-        shoulder[a:a + len(qb)] = np.sqrt(h[0] ** 2 + h[1] ** 2 + h[2] ** 2)
-        # elbow: in the plane perpendicular to the parallel J2 and J3 axes
-        z2 = zs[1]
-        u, v = p2 - p3, wc - p3
-        u = u - (u[0] * z2[0] + u[1] * z2[1] + u[2] * z2[2]) * z2
-        v = v - (v[0] * z2[0] + v[1] * z2[1] + v[2] * z2[2]) * z2
-        cx = u[1] * v[2] - u[2] * v[1]
-        cy = u[2] * v[0] - u[0] * v[2]
-        cz = u[0] * v[1] - u[1] * v[0]
-        elbow[a:a + len(qb)] = np.arctan2(np.sqrt(cx * cx + cy * cy + cz * cz),
-                                          u[0] * v[0] + u[1] * v[1] + u[2] * v[2])
+    measures(ZP, robot.spherical_wrist, wrist, shoulder, elbow)
     return tcp.reshape(batch + (3,)), wrist.reshape(batch), shoulder.reshape(batch), elbow.reshape(batch)
 
 

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from stiffpose.errors import InputError
+from stiffpose.frames import abg_to_matrix
 from stiffpose.analysis.singularity import SingularityLimits, arm_measures, margins_ok, within_margins
 
 #: the most samples one cloud holds, and the memory each needs with its temporaries [bytes]
@@ -186,8 +187,12 @@ def capability_map(robot, voxel: float = 0.05, directions: int = 50, wrench=None
     if progress:
         from rich.progress import track
         it = track(it, description="capability map", total=len(range(0, len(c), block)))
+    fast = wrench is None and robot.opw is not None and _margins(limits) is not None
     for a in it:
         cc = c[a:a + block]
+        if fast:
+            frac[a:a + block] = _reachable_block(robot, cc, alpha, beta, gam, limits).any(axis=-1).mean(axis=1)
+            continue
         _, feas, _, obj = _eval_block(robot, cc, alpha, beta, gam, wrench, limits)
         anyf = feas.any(axis=(-1, -2))              # (b, D)
         frac[a:a + block] = anyf.mean(axis=1)
@@ -195,6 +200,32 @@ def capability_map(robot, voxel: float = 0.05, directions: int = 50, wrench=None
             m = obj.min(axis=(-1, -2, -3))
             best[a:a + block] = np.where(np.isfinite(m), m, np.nan)
     return CapabilityMap(c, frac, best, float(voxel), d)
+
+
+def _margins(limits):
+    """(sin wrist margin, shoulder [m], elbow [rad]) for the compiled reachability test, or None when a
+    margin is 0 (then exactly singular postures count, and the closed form's singular cases need the
+    general path)."""
+    lim = SingularityLimits() if limits is None else limits
+    m = np.array([np.sin(np.deg2rad(lim.wrist_deg)), lim.shoulder_m, np.deg2rad(lim.elbow_deg)])
+    return m if np.all(m > 0) else None
+
+
+def _reachable_block(robot, centres, alpha, beta, gam, limits):
+    """(b, D, G) bool: some OPW branch in the limits and margins, compiled (kinematics.opw_fast)."""
+    from stiffpose.kinematics import opw_fast
+    b, D, G = len(centres), len(alpha), len(gam)
+    R = abg_to_matrix(alpha[:, None], beta[:, None], gam[None, :])                     # (D, G, 3, 3)
+    T = np.empty((b, D, G, 4, 4))
+    T[..., :3, :3] = R[None]
+    T[..., :3, 3] = centres[:, None, None, :]
+    T[..., 3, :] = (0.0, 0.0, 0.0, 1.0)
+    out = np.empty(b * D * G, dtype=bool)
+    o = robot.opw
+    opw_fast.reachable(o.geometry, o.sign_corrections, o.offsets, robot.opw_frames[0], robot.opw_frames[1],
+                       T.reshape(-1, 4, 4), np.ascontiguousarray(robot.lower, float),
+                       np.ascontiguousarray(robot.upper, float), _margins(limits), out)
+    return out.reshape(b, D, G)
 
 
 def _eval_block(robot, centres, alpha, beta, gam, wrench, limits):

@@ -84,9 +84,17 @@ def _one(q, n: int):
     return None
 
 
-def _compiled(chain: Chain, q, J: bool = False, axes: bool = False, frames: bool = False):
-    """The compiled walk (:mod:`stiffpose.kinematics.fast`) of ``q (..., n)``:
-    ``((T, J, ZP, F), batch shape)``, arrays with the batch flattened."""
+def chain_walk(chain: Chain, q, J: bool = False, axes: bool = False, frames: bool = False):
+    """The compiled walk (:mod:`stiffpose.kinematics.fast`) of ``q (..., n)``, everything in one pass:
+    ``((T (B, 4, 4), J (B, 6, n), ZP (B, n, 6), F (B, n, 4, 4)), batch shape)`` with B the flattened
+    batch and empty arrays for what was not asked (J: Jacobian; axes: joint axes then origins;
+    frames: the frames after each joint's rotation).
+
+    >>> c = Chain(np.eye(4), np.stack([np.eye(4)] * 2), np.ones(2), np.zeros(2))
+    >>> (T, J, ZP, F), batch = chain_walk(c, np.zeros((3, 2)), axes=True)
+    >>> T.shape, J.shape, ZP.shape, batch
+    ((3, 4, 4), (0, 0, 0), (3, 2, 6), (3,))
+    """
     from stiffpose.kinematics import fast
     q1 = _one(q, chain.n)
     if q1 is not None:
@@ -108,7 +116,7 @@ def chain_fk(chain: Chain, q) -> np.ndarray:
     >>> chain_fk(c, [0.0, 0.0]).shape
     (4, 4)
     """
-    (T, _, _, _), batch = _compiled(chain, q)
+    (T, _, _, _), batch = chain_walk(chain, q)
     return T.reshape(batch + (4, 4))
 
 
@@ -117,13 +125,13 @@ def chain_jacobian(chain: Chain, q) -> np.ndarray:
 
     Column i is ``sign_i · [z_i × (p_tcp − p_i); z_i]``.
     """
-    (_, J, _, _), batch = _compiled(chain, q, J=True)
+    (_, J, _, _), batch = chain_walk(chain, q, J=True)
     return J.reshape(batch + (6, chain.n))
 
 
 def chain_fk_jacobian(chain: Chain, q):
     """Both the TCP pose and the Jacobian in one walk: ``((..., 4, 4), (..., 6, n))``."""
-    (T, J, _, _), batch = _compiled(chain, q, J=True)
+    (T, J, _, _), batch = chain_walk(chain, q, J=True)
     return T.reshape(batch + (4, 4)), J.reshape(batch + (6, chain.n))
 
 
@@ -133,7 +141,7 @@ def chain_axes(chain: Chain, q):
     ``z_i`` is joint i's axis direction for *increasing public* q_i (sign
     applied); ``p_i`` a point on it.
     """
-    (_, _, zp, _), batch = _compiled(chain, q, axes=True)
+    (_, _, zp, _), batch = chain_walk(chain, q, axes=True)
     zp = zp.reshape(batch + (chain.n, 6))
     return zp[..., :3], zp[..., 3:]
 
@@ -141,7 +149,7 @@ def chain_axes(chain: Chain, q):
 def chain_fk_axes(chain: Chain, q):
     """TCP pose and joint axes / origins in one walk: ``(T (..., 4, 4), z (..., n, 3), p (..., n, 3))``
     (see :func:`chain_axes`)."""
-    (T, _, zp, _), batch = _compiled(chain, q, axes=True)
+    (T, _, zp, _), batch = chain_walk(chain, q, axes=True)
     zp = zp.reshape(batch + (chain.n, 6))
     return T.reshape(batch + (4, 4)), zp[..., :3], zp[..., 3:]
 
@@ -152,5 +160,5 @@ def chain_frames(chain: Chain, q) -> np.ndarray:
     Frame i is rigidly attached to the body that joint i moves; bodies' own
     frames (URDF links, meshes) are constant transforms from these.
     """
-    (_, _, _, F), batch = _compiled(chain, q, frames=True)
+    (_, _, _, F), batch = chain_walk(chain, q, frames=True)
     return F.reshape(batch + (chain.n, 4, 4))

@@ -206,3 +206,59 @@ def winding_rows(q, counts, lower, upper, tol, rows, src, per_target):
                 src[r] = b * S + s
                 r += 1
         per_target[b] = r - start
+
+
+@nb.njit(cache=True, nogil=True)
+def reachable(geo, sign, offset, T_world_base, T_flange_tip, T, lower, upper, margins, out):
+    """Whether some branch of each target ``T (B, 4, 4)`` is inside the joint limits (at some 2π
+    winding) and the singularity margins, into ``out (B,)`` bool — the capability map's question
+    without a load. ``margins`` = (sin of the wrist margin, shoulder distance [m], elbow angle [rad]),
+    all > 0: the measures are the closed-form ones of the OPW geometry — |sin θ5|, the wrist centre's
+    distance from the J1 axis, the angle at J3 of the arm triangle — equal to the geometric ones of
+    :func:`stiffpose.analysis.singularity.joint_margins` to round-off."""
+    B = T.shape[0]
+    a1, a2, b, c1, c2, c3, c4 = geo[0], geo[1], geo[2], geo[3], geo[4], geo[5], geo[6]
+    k = math.sqrt(a2 * a2 + c3 * c3)
+    pre, post = _rigid_inverse(T_world_base), _rigid_inverse(T_flange_tip)
+    cos_e = math.cos(margins[2])
+    blk = 256
+    q = np.empty((blk, 8, 6))
+    fl = np.empty((blk, 8), dtype=np.uint8)
+    for a in range(0, B, blk):
+        m = min(blk, B - a)
+        candidates(geo, sign, offset, T_world_base, T_flange_tip, T[a:a + m], q[:m], fl[:m])
+        for p in range(m):
+            Tp = T[a + p]
+            w = np.zeros(3)
+            for r in range(3):                           # wrist centre in the OPW base
+                x = 0.0
+                for c in range(4):
+                    y = Tp[c, 0] * post[0, 3] + Tp[c, 1] * post[1, 3] + Tp[c, 2] * post[2, 3] + Tp[c, 3] * post[3, 3]
+                    zc = Tp[c, 0] * post[0, 2] + Tp[c, 1] * post[1, 2] + Tp[c, 2] * post[2, 2]
+                    x += pre[r, c] * (y - c4 * zc)
+                w[r] = x
+            ok_any = False
+            if math.hypot(w[0], w[1]) >= margins[1]:
+                rr = max(w[0] * w[0] + w[1] * w[1] - b * b, 0.0)
+                zp = w[2] - c1
+                for s in range(8):
+                    if fl[p, s] & OK == 0:
+                        continue
+                    h = (1.0 if s < 4 else -1.0) * math.sqrt(rr) - a1
+                    ce = -((h * h + zp * zp) - c2 * c2 - k * k) / (2.0 * c2 * k)    # cos of the elbow angle
+                    if abs(ce) > cos_e:
+                        continue
+                    th5 = sign[4] * q[p, s, 4] - offset[4]
+                    if abs(math.sin(th5)) < margins[0]:
+                        continue
+                    inside = True
+                    for j in range(6):
+                        x = q[p, s, j]
+                        lo = x + TWO_PI * math.ceil((lower[j] - 1e-12 - x) / TWO_PI)
+                        if not lo <= upper[j] + 1e-12:
+                            inside = False
+                            break
+                    if inside:
+                        ok_any = True
+                        break
+            out[a + p] = ok_any

@@ -198,7 +198,9 @@ def evaluate_placement(problem: PlacementProblem, pose, baselines: bool = False,
     """Objective of one table pose: ``(objective or inf, [PostureResult], reason)``.
 
     Stops at the first infeasible hole (the placement is then infeasible); ``diagnose=False`` (the
-    search's candidates) skips the per-stage diagnosis of why (the costly part of an infeasible hole).
+    search's candidates) skips the per-stage diagnosis of why (the costly part of an infeasible hole)
+    and the postures' clearance reports (each is still decided exactly; the chosen placement is
+    evaluated again in full).
     """
     why = _overlap_reason(problem, pose)
     if why:
@@ -207,7 +209,7 @@ def evaluate_placement(problem: PlacementProblem, pose, baselines: bool = False,
     res = []
     for h in problem.world_holes(pose):
         r = plan_posture(scene, h, objective=problem.posture_objective, refine=False, baselines=baselines,
-                         diagnose=diagnose)
+                         diagnose=diagnose, report=diagnose)
         res.append(r)
         if not r.status.answered:
             return np.inf, res, f"hole {h.name!r}: {r.reason}"

@@ -33,6 +33,7 @@ import numpy as np
 from stiffpose.analysis.objectives import OBJECTIVES, on_axis_tool, predicted_objective
 from stiffpose.analysis.singularity import joint_margins, within_margins
 from stiffpose.analysis.workspace import sphere_directions
+from stiffpose.collision.objects import ClearanceReport
 from stiffpose.errors import InputError
 from stiffpose.frames import matrix_to_abg
 from stiffpose.kinematics import BRANCH_NAMES
@@ -46,8 +47,9 @@ from stiffpose.status import Status
 __all__ = ["GAMMA_STEP", "REFINE_STARTS", "Hole", "PostureResult", "plan_posture", "plan_postures"]
 
 
-def _verify(scene, hole, q, d_target, cos_tilt):
-    """Exact checks of a final posture: FK on the hole, axis in the cone, limits, margins, meshes."""
+def _verify(scene, hole, q, d_target, cos_tilt, report: bool = True):
+    """Exact checks of a final posture: FK on the hole, axis in the cone, limits, margins, meshes
+    (with ``report`` the least distances and their pairs too, else only the exact decision)."""
     r = scene.robot
     T = r.fk(q)
     if np.linalg.norm(T[:3, 3] - hole.point) > 1e-9:
@@ -60,7 +62,8 @@ def _verify(scene, hole, q, d_target, cos_tilt):
     if not within_margins(r, q, scene.singularity):
         return None
     w_, s_, e_ = joint_margins(r, q)
-    rep = scene.collision().report(q)
+    cs = scene.collision()
+    rep = cs.report(q) if report else ClearanceReport(np.nan, (), np.nan, (), cs.feasible(q))
     if not rep.ok:
         return None
     return T, rep, (w_, s_, e_)
@@ -77,7 +80,8 @@ def _branch_of(robot, q) -> int:
 
 def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0.0,
                  gamma_step_deg: float = GAMMA_STEP, refine: bool = True,
-                 direction_step_deg: float = 10.0, baselines: bool = True, diagnose: bool = True) -> PostureResult:
+                 direction_step_deg: float = 10.0, baselines: bool = True, diagnose: bool = True,
+                 report: bool = True) -> PostureResult:
     """Plan the least-deflection drilling posture for one hole.
 
     Parameters
@@ -95,6 +99,8 @@ def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0
     direction_step_deg : (α, β) grid step when the hole has no axis
     baselines : also compute the two baselines (False for inner loops such as placement)
     diagnose : say why an infeasible hole is infeasible (per-stage counts, pairs); False in inner loops
+    report : compute the answer's clearance report (least distances and their pairs); False in inner
+        loops — the posture is still decided exactly on the meshes, ``clearance`` is NaN
 
     Examples
     --------
@@ -205,7 +211,7 @@ def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0
                 rstatus = rstatus or st
                 continue
             qr = np.clip(qr, robot.lower, robot.upper)
-            chk = _verify(scene, hole, qr, n_ref if hole.axis is not None else None, cos_tilt)
+            chk = _verify(scene, hole, qr, n_ref if hole.axis is not None else None, cos_tilt, report)
             if chk is None or _branch_of(robot, qr) != int(sr.branch[d0, 0, s0]):
                 continue
             d_r = chk[0][:3, 2]
@@ -221,7 +227,7 @@ def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0
             o_n = float(predicted_objective(robot, nom.q, nom.axis, hole.wrench(nom.axis), objective, hole)[0])
             if o_n < obj * (1 - 1e-9):
                 q, obj, br, refined, rstatus = nom.q, o_n, nom.branch, nom.refined, nom.refine_status
-    chk = _verify(scene, hole, q, n_ref if hole.axis is not None else None, cos_tilt)
+    chk = _verify(scene, hole, q, n_ref if hole.axis is not None else None, cos_tilt, report)
     if chk is None:  # pragma: no cover - the exact filters above make this unreachable
         return PostureResult(Status.INFEASIBLE, "the best candidate failed exact verification", hole, objective,
                              baselines=baselines, tilt_deg=float(tilt_deg), candidates=n_cand)

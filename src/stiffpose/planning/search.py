@@ -133,8 +133,10 @@ class Search:
                 continue
             todo.append(g)
         todo = np.asarray(todo, float)
-        for a in range(0, len(todo), LB_CHUNK):
-            gg = todo[a:a + LB_CHUNK]
+        a, size = 0, 1                       # the first γ alone (it usually clears), then chunks
+        while a < len(todo):
+            gg = todo[a:a + size]
+            a, size = a + size, LB_CHUNK
             q, ok = self.postures(d, s, gg)
             idx = np.flatnonzero(ok)
             if idx.size:
