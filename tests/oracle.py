@@ -98,6 +98,32 @@ def _dist(a, b) -> float:
     return max(float(fcl.distance(a, b, fcl.DistanceRequest(), fcl.DistanceResult())), 0.0)
 
 
+def _box_bvh(size):
+    """A box as 12 triangles: FCL's triangle–triangle distance is exact, its GJK box–box distance is
+    not (it overestimates by millimetres when faces are coplanar)."""
+    return _bvh_of(trimesh.creation.box(extents=np.asarray(size, float)))
+
+
+def _bvh_of(m):
+    b = fcl.BVHModel()
+    b.beginModel(len(m.vertices), len(m.faces))
+    b.addSubModel(np.asarray(m.vertices, float), np.asarray(m.faces, np.int64))
+    b.endModel()
+    return b
+
+
+def _in_box(points, size, T) -> bool:
+    """Any of ``points (k, 3)`` (world) strictly inside the box ``size`` at ``T``."""
+    local = (np.asarray(points, float) - T[:3, 3]) @ T[:3, :3]
+    return bool(np.any(np.all(np.abs(local) < np.asarray(size, float) / 2, axis=1)))
+
+
+def _box_corners(size, T):
+    s = np.asarray(size, float) / 2
+    c = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * s
+    return c @ T[:3, :3].T + T[:3, 3]
+
+
 def read_cell(path, extra_boxes=()):
     """Tool boxes (in tool0) and obstacle boxes (in world) of a cell file, in metres."""
     doc = tomllib.loads(Path(path).read_text())
@@ -111,19 +137,27 @@ def read_cell(path, extra_boxes=()):
 def body_obstacle_distances(q, cell_path, extra_boxes=()) -> dict:
     """Exact distance of every moving body (link_1 … link_6, tool boxes) to every obstacle.
 
+    Triangles against triangles (every box triangulated), and 0 where a body's vertex lies inside an
+    obstacle box (a body wholly inside has no triangle near the box's).
     ``extra_boxes``: (name, size (3,), T_world_box) tuples added to the cell's obstacles.
     Returns {(body, obstacle): distance [m]}.
     """
     tool, obs = read_cell(cell_path, extra_boxes)
     _, meshes = urdf_model()
     P = link_poses(q)
-    bodies = [(ln, _obj(_bvh(str(meshes[ln])), P[ln])) for ln in meshes if ln != "base_link"]
+    bodies = []
+    for ln in meshes:
+        if ln == "base_link":
+            continue
+        m = trimesh.load(str(meshes[ln]), force="mesh")
+        bodies.append((ln, _obj(_bvh(str(meshes[ln])), P[ln]), np.asarray(m.vertices) @ P[ln][:3, :3].T + P[ln][:3, 3]))
     for name, size, T in tool:
-        bodies.append((name, _obj(fcl.Box(*size), P["tool0"] @ T)))
+        Tw = P["tool0"] @ T
+        bodies.append((name, _obj(_box_bvh(size), Tw), _box_corners(size, Tw)))
     out = {}
-    for bn, bo in bodies:
+    for bn, bo, verts in bodies:
         for on, size, T in obs:
-            out[(bn, on)] = _dist(bo, _obj(fcl.Box(*size), T))
+            out[(bn, on)] = 0.0 if _in_box(verts, size, T) else _dist(bo, _obj(_box_bvh(size), T))
     return out
 
 
@@ -135,7 +169,7 @@ def self_distances(q, cell_path) -> dict:
     order = ["base_link", "link_1", "link_2", "link_3", "link_4", "link_5", "link_6"]
     bodies = [(ln, i, _obj(_bvh(str(meshes[ln])), P[ln])) for i, ln in enumerate(order)]
     for name, size, T in tool:
-        bodies.append((name, 6, _obj(fcl.Box(*size), P["tool0"] @ T)))
+        bodies.append((name, 6, _obj(_box_bvh(size), P["tool0"] @ T)))
     out = {}
     for a in range(len(bodies)):
         for b in range(a + 1, len(bodies)):

@@ -41,11 +41,11 @@ def test_collision_bounds_are_conservative_and_decisions_exact(cell):
     agree = []
     for i in range(len(q)):
         poses = cs.body_poses(q[i])
-        ex = cs._objects(poses, "exact")
+        ex = cs.objects(poses, "exact")
         for k, (a, b) in enumerate(cs.obstacle_pairs):
-            assert lo[i, k] <= cs.distance(ex[a], cs.static_objects[b]) + 1e-9
+            assert lo[i, k] <= cs.pair_distance(a, b, True, poses, ex) + 1e-9
         for k, (a, b) in enumerate(cs.self_pairs):
-            assert ls[i, k] <= cs.distance(ex[a], ex[b]) + 1e-9
+            assert ls[i, k] <= cs.pair_distance(a, b, False, poses, ex) + 1e-9
         agree.append(cs.feasible(q[i], (lo[i], ls[i])) == cs.report(q[i]).ok)
     assert all(agree)
 
@@ -251,9 +251,10 @@ def test_report_equals_all_pairs_on_the_meshes(cell):
     cs = cell.collision()
     for q in np.random.default_rng(3).uniform(cell.robot.lower, cell.robot.upper, (40, 6)):
         rep = cs.report(q)
-        ex = cs._objects(cs.body_poses(q), "exact")
-        allo = min(cs.distance(ex[i], cs.static_objects[j]) for i, j in cs.obstacle_pairs)
-        alls = min(cs.distance(ex[i], ex[j]) for i, j in cs.self_pairs)
+        poses = cs.body_poses(q)
+        ex = cs.objects(poses, "exact")
+        allo = min(cs.pair_distance(i, j, True, poses, ex) for i, j in cs.obstacle_pairs)
+        alls = min(cs.pair_distance(i, j, False, poses, ex) for i, j in cs.self_pairs)
         assert rep.clearance == allo and rep.self_distance == alls
 
 

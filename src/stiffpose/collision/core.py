@@ -86,12 +86,14 @@ def _frame_along(d) -> np.ndarray:
     return np.column_stack([x, np.cross(z, x), z])
 
 
-def _lower_bounds(cs, point, dirs, cyl, samples: int = 9) -> np.ndarray:
+def _lower_bounds(cs, point, dirs, cyl, samples: int = 9):
     """``(D, C, J)`` lower bounds [m] on the distance of core cylinder c along direction d to static
     body j: the nearest of ``samples`` axis points (box distance, or covering spheres for a mesh)
-    minus half their spacing and the radius."""
+    minus half their spacing and the radius; and ``(D, C, J)`` bool: an axis point lies strictly
+    inside box j (the core, so the tool, overlaps it — a case triangle distances cannot see)."""
     D, J = len(dirs), len(cs.static)
     out = np.empty((D, len(cyl), J))
+    inside = np.zeros((D, len(cyl), J), dtype=bool)
     for c, (radius, t0, t1) in enumerate(cyl):
         t = np.linspace(t0, t1, samples)
         slack = 0.5 * (t1 - t0) / (samples - 1) + radius
@@ -101,10 +103,11 @@ def _lower_bounds(cs, point, dirs, cyl, samples: int = 9) -> np.ndarray:
             x = (P - o) @ R
             if b.box_half is not None:
                 gap = np.linalg.norm(np.maximum(np.abs(x) - b.box_half, 0.0), axis=-1)
+                inside[:, c, j] = (np.abs(x) < b.box_half - INSET).all(axis=-1).any(axis=1)
             else:
                 gap = (np.linalg.norm(x[:, :, None] - b.centres[None, None], axis=-1) - b.radii).min(axis=-1)
             out[:, c, j] = gap.min(axis=1) - slack
-    return out
+    return out, inside
 
 
 def blocked_directions(cs, point, dirs) -> np.ndarray:
@@ -127,7 +130,10 @@ def blocked_directions(cs, point, dirs) -> np.ndarray:
     cyl = core_cylinders(cs)
     if not D or not cyl or not cs.static:
         return hit
-    maybe = _lower_bounds(cs, point, dirs, cyl) < cs.clearance                       # (D, C, J)
+    lb, inside = _lower_bounds(cs, point, dirs, cyl)
+    into = inside.any(axis=1)                                                       # (D, J)
+    hit = np.where(into.any(axis=1), np.argmax(into, axis=1), -1)
+    maybe = (lb < cs.clearance) & (hit < 0)[:, None, None]                          # (D, C, J)
     shapes = [(fcl.Cylinder(r, t1 - t0), 0.5 * (t0 + t1)) for r, t0, t1 in cyl]
     for d in np.flatnonzero(maybe.any(axis=(1, 2))):
         R = _frame_along(dirs[d])

@@ -39,14 +39,15 @@ def violations(cs, q) -> list[tuple[str, str, float, float]]:
     poses = cs.body_poses(q)
     lb_o, lb_s = cs.lower_bounds(np.asarray(q, float).reshape(1, -1))   # sphere bounds: a pair they prove
     out = []                                                           # clear needs no exact distance
+    exact = cs.objects(poses, "exact")
     for static, pairs, lb in ((True, cs.obstacle_pairs, lb_o[0]), (False, cs.self_pairs, lb_s[0])):
         for k, (i, j) in enumerate(pairs):
             if lb[k] >= (cs.clearance if static else 0.0) and lb[k] > 0:
                 continue
-            a = fcl.CollisionObject(cs.bodies[i].exact, fcl_transform(poses[i]))
+            a = exact[i]
             other = cs.static[j] if static else cs.bodies[j]
-            b = fcl.CollisionObject(other.exact, fcl_transform(other.T_local if static else poses[j]))
-            d = max(float(fcl.distance(a, b, fcl.DistanceRequest(), fcl.DistanceResult())), 0.0)
+            b = cs.static_objects[j] if static else exact[j]
+            d = cs.pair_distance(i, j, static, poses, exact)
             if d >= (cs.clearance if static else 0.0) and d > 0:
                 continue
             depth = 0.0

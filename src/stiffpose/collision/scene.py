@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from stiffpose.collision.contain import contained
 from stiffpose.collision.geometry import ADJACENT, Body, fcl_transform, make_body
 from stiffpose.collision.objects import ClearanceReport, LazyObjects
 
@@ -173,17 +174,17 @@ class CollisionScene:
         obj = fcl.CollisionObject(g.exact, fcl_transform(g.T_local))
         poses = self.body_poses(np.zeros(self.robot.n))
         req = fcl.CollisionRequest
-        for i, b in enumerate(self.bodies):
-            if b.link == 0 and fcl.collide(fcl.CollisionObject(b.exact, fcl_transform(poses[i])), obj, req(),
-                                           fcl.CollisionResult()):
+        for i, b in enumerate(self.bodies):              # the base: its hull counts (nothing goes inside it)
+            if b.link == 0 and (fcl.collide(fcl.CollisionObject(b.exact, fcl_transform(poses[i])), obj, req(),
+                                            fcl.CollisionResult()) or contained(g, g.T_local, b, poses[i], False)):
                 return b.name
         for s, so in zip(self.static, self.static_objects):
-            if fcl.collide(so, obj, req(), fcl.CollisionResult()):
+            if fcl.collide(so, obj, req(), fcl.CollisionResult()) or contained(g, g.T_local, s, s.T_local, True):
                 return s.name
         return None
 
     # ------------------------------------------------------------------ narrow phase
-    def _objects(self, poses, kind: str):
+    def objects(self, poses, kind: str):
         """FCL objects of the bodies at ``poses``, each built on first use (a check needs two or three)."""
         return LazyObjects(self.bodies, poses, kind)
 
@@ -193,6 +194,21 @@ class CollisionScene:
         import fcl
         d = fcl.distance(o1, o2, fcl.DistanceRequest(), fcl.DistanceResult())
         return max(float(d), 0.0) if d >= 0 else 0.0
+
+    def pair_distance(self, i: int, j: int, static: bool, poses, objs, kind: str = "exact") -> float:
+        """Distance [m] of body ``i`` to static body ``j`` (``static``) or to body ``j`` at ``poses``:
+        the triangle BVHs' distance (exact), 0 when one body lies wholly inside the other
+        (:mod:`stiffpose.collision.contain`). ``kind`` "hull": of the convex hulls (a lower bound);
+        ``objs``: the poses' FCL objects of that kind (:meth:`objects`)."""
+        if static:
+            other, To = self.static[j], self.static[j].T_local
+            ob = (self._static_hull if kind == "hull" else self.static_objects)[j]
+        else:
+            other, To, ob = self.bodies[j], poses[j], objs[j]
+        d = self.distance(objs[i], ob)
+        if d > 0.0 and contained(self.bodies[i], poses[i], other, To, exact=kind == "exact"):
+            return 0.0
+        return d
 
     def _in_part(self, i: int, j: int, static: bool, part: str) -> bool:
         if part == "all":
@@ -222,12 +238,12 @@ class CollisionScene:
                 if passes(bounds[k]) or not self._in_part(i, j, static, part):
                     continue
                 if hull is None:
-                    hull = self._objects(poses, "hull")
-                if passes(self.distance(hull[i], self._static_hull[j] if static else hull[j])):
+                    hull = self.objects(poses, "hull")
+                if passes(self.pair_distance(i, j, static, poses, hull, "hull")):
                     continue
                 if exact is None:
-                    exact = self._objects(poses, "exact")
-                if not passes(self.distance(exact[i], self.static_objects[j] if static else exact[j])):
+                    exact = self.objects(poses, "exact")
+                if not passes(self.pair_distance(i, j, static, poses, exact)):
                     return False
         return True
 
@@ -235,13 +251,9 @@ class CollisionScene:
         """A lower bound [m] on the distance of obstacle pair ``k`` (``static``) or self pair ``k`` with the
         bodies at ``poses (B, 4, 4)``: the convex hulls' distance when it reaches ``threshold``, else the
         exact meshes' distance (0 for contact)."""
-        import fcl
         i, j = (self.obstacle_pairs if static else self.self_pairs)[k]
         for kind in ("hull", "exact"):
-            a = fcl.CollisionObject(getattr(self.bodies[i], kind), fcl_transform(poses[i]))
-            b = ((self._static_hull if kind == "hull" else self.static_objects)[j] if static else
-                 fcl.CollisionObject(getattr(self.bodies[j], kind), fcl_transform(poses[j])))
-            d = self.distance(a, b)
+            d = self.pair_distance(i, j, static, poses, self.objects(poses, kind), kind)
             if kind == "hull" and d >= threshold and d > 0:
                 return d
         return d
@@ -261,19 +273,19 @@ class CollisionScene:
         (True, ('link_1', 'floor'), 0.278)
         """
         poses = self.body_poses(q)
-        hull = self._objects(poses, "hull")
-        ex = self._objects(poses, "exact")
+        hull = self.objects(poses, "hull")
+        ex = self.objects(poses, "exact")
 
         def minimum(pairs, static):
             if not pairs:
                 return np.inf, ("", "")
-            lb = [self.distance(hull[i], self._static_hull[j] if static else hull[j]) for i, j in pairs]
+            lb = [self.pair_distance(i, j, static, poses, hull, "hull") for i, j in pairs]
             best, who = np.inf, ("", "")
             for k in np.argsort(lb):
                 if lb[k] > best:
                     break
                 i, j = pairs[k]
-                d = self.distance(ex[i], self.static_objects[j] if static else ex[j])
+                d = self.pair_distance(i, j, static, poses, ex)
                 if d < best:
                     best = d
                     who = (self.bodies[i].name, self.static[j].name if static else self.bodies[j].name)

@@ -1,0 +1,91 @@
+"""Exact distances between boxes where FCL's GJK is wrong, against a convex QP solved here (cvxpy +
+Clarabel: min ‖x − y‖ over the two boxes).
+
+FCL's box–box (and convex–box) distance overestimates by millimetres when faces are coplanar — a
+spindle housing ending flush with the table edge read 12.1 mm for a true 0.38 mm, so a posture was
+"verified" with the housing inside the cell's 10 mm clearance. The scene now measures triangles
+against triangles and tests containment.
+"""
+
+import itertools
+
+import cvxpy as cp
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+import stiffpose as sp
+from conftest import ROOT
+from stiffpose.collision.contain import contained
+from stiffpose.collision.geometry import fcl_transform, make_body
+
+CELL = ROOT / "scenarios/cells/m10ia_drilling_cell.toml"
+
+
+def qp_distance(s1, T1, s2, T2) -> float:
+    x, y = cp.Variable(3), cp.Variable(3)
+    cons = [cp.abs(T1[:3, :3].T @ (x - T1[:3, 3])) <= np.asarray(s1) / 2,
+            cp.abs(T2[:3, :3].T @ (y - T2[:3, 3])) <= np.asarray(s2) / 2]
+    p = cp.Problem(cp.Minimize(cp.norm(x - y)), cons)
+    p.solve(solver="CLARABEL")
+    return float(p.value)
+
+
+def scene_distance(s1, T1, s2, T2) -> float:
+    """What the scene computes for two boxes: the BVH distance, 0 when one holds a vertex of the other."""
+    import fcl
+    a, b = make_body("a", -1, -1, np.eye(4), s1), make_body("b", -1, -1, np.eye(4), s2)
+    d = fcl.distance(fcl.CollisionObject(a.exact, fcl_transform(T1)), fcl.CollisionObject(b.exact, fcl_transform(T2)),
+                     fcl.DistanceRequest(), fcl.DistanceResult())
+    return 0.0 if d <= 0 or contained(a, T1, b, T2, exact=True) else float(d)
+
+
+def _T(R, p):
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = R, p
+    return T
+
+
+def test_coplanar_boxes_measure_what_the_qp_says():
+    """A 90 × 90 × 150 mm box turned about its long axis, its end face flush with a table edge (x = 0.55),
+    just above the table top: the configurations where GJK was wrong by up to 8 mm."""
+    rng = np.random.default_rng(1)
+    table, T_table = [0.8, 1.0, 0.55], _T(np.eye(3), [0.95, 0.0, 0.275])
+    worst = 0.0
+    for k in range(60):
+        R = Rotation.from_euler("y", 90, degrees=True).as_matrix() @ Rotation.from_euler("z", rng.uniform(0, np.pi)).as_matrix()
+        T = _T(R, [0.475, rng.uniform(-0.4, 0.4), 0.55 + rng.uniform(0.04, 0.09)])
+        ref = qp_distance([0.09, 0.09, 0.15], T, table, T_table)
+        got = scene_distance([0.09, 0.09, 0.15], T, table, T_table)
+        worst = max(worst, abs(got - ref))
+    assert worst < 1e-6, worst
+
+
+def test_nested_and_crossing_boxes_are_overlaps():
+    big, small = [1.0, 1.0, 1.0], [0.1, 0.1, 0.1]
+    I = np.eye(4)
+    assert scene_distance(small, I, big, I) == 0.0 and scene_distance(big, I, small, I) == 0.0     # nested
+    rod_x, rod_y = [2.0, 0.1, 0.1], [0.1, 2.0, 0.1]                                                 # a plus sign
+    assert scene_distance(rod_x, I, rod_y, I) == 0.0
+    for s in itertools.product([-1, 1], repeat=3):                                                  # apart
+        p = np.array(s) * 0.8
+        assert scene_distance(small, _T(np.eye(3), p), big, I) == pytest.approx(
+            qp_distance(small, _T(np.eye(3), p), big, I), abs=1e-7)
+
+
+def test_the_flush_housing_posture_is_not_feasible():
+    """The posture the planner once returned for a fixture-face hole 51 mm above the table: the housing
+    is 0.38 mm from the table edge (QP), inside the 10 mm clearance."""
+    cell = sp.load_scenario(CELL)
+    cs = cell.collision()
+    q = np.array([0.7955438187355508, -0.4678586144061243, -1.3817105040874509, 2.2307026880319225,
+                  -1.1291517213310573, -1.198208263023588])
+    poses = cs.body_poses(q)
+    i = next(k for k, b in enumerate(cs.bodies) if b.name == "spindle housing")
+    j = next(k for k, s in enumerate(cs.static) if s.name == "worktable")
+    ref = qp_distance([0.09, 0.09, 0.15], poses[i], [0.8, 1.0, 0.55], cs.static[j].T_local)
+    assert ref == pytest.approx(3.81e-4, abs=2e-5)
+    assert cs.pair_distance(i, j, True, poses, cs.objects(poses, "exact")) == pytest.approx(ref, abs=1e-6)
+    assert not cs.feasible(q) and not cs.report(q).ok
+    r = sp.plan_posture(cell, sp.Hole([0.62, 0.30615, 0.60087], [1, 0, 0], thrust=200.0, torque=2.0))
+    assert r.status == "infeasible"
