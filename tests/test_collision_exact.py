@@ -1,10 +1,10 @@
 """Exact distances between boxes where FCL's GJK is wrong, against a convex QP solved here (cvxpy +
 Clarabel: min ‖x − y‖ over the two boxes).
 
-FCL's box–box (and convex–box) distance overestimates by millimetres when faces are coplanar — a
-spindle housing ending flush with the table edge read 12.1 mm for a true 0.38 mm, so a posture was
-"verified" with the housing inside the cell's 10 mm clearance. The scene now measures triangles
-against triangles and tests containment.
+FCL's box–box distance overestimates by millimetres when faces are coplanar — a spindle housing
+ending flush with the table edge read 12.1 mm for a true 0.38 mm, so a posture was "verified" with the
+housing inside the cell's 10 mm clearance. The scene now measures box pairs with its own exact
+routine (collision.boxes).
 """
 
 import itertools
@@ -16,8 +16,7 @@ from scipy.spatial.transform import Rotation
 
 import stiffpose as sp
 from conftest import ROOT
-from stiffpose.collision.contain import contained
-from stiffpose.collision.geometry import fcl_transform, make_body
+from stiffpose.collision.boxes import box_box
 
 CELL = ROOT / "scenarios/cells/m10ia_drilling_cell.toml"
 
@@ -32,12 +31,9 @@ def qp_distance(s1, T1, s2, T2) -> float:
 
 
 def scene_distance(s1, T1, s2, T2) -> float:
-    """What the scene computes for two boxes: the BVH distance, 0 when one holds a vertex of the other."""
-    import fcl
-    a, b = make_body("a", -1, -1, np.eye(4), s1), make_body("b", -1, -1, np.eye(4), s2)
-    d = fcl.distance(fcl.CollisionObject(a.exact, fcl_transform(T1)), fcl.CollisionObject(b.exact, fcl_transform(T2)),
-                     fcl.DistanceRequest(), fcl.DistanceResult())
-    return 0.0 if d <= 0 or contained(a, T1, b, T2, exact=True) else float(d)
+    """What the scene computes for two boxes (collision.boxes)."""
+    return float(box_box(np.ascontiguousarray(T1, float), np.asarray(s1, float) / 2,
+                         np.ascontiguousarray(T2, float), np.asarray(s2, float) / 2))
 
 
 def _T(R, p):
@@ -89,3 +85,21 @@ def test_the_flush_housing_posture_is_not_feasible():
     assert not cs.feasible(q) and not cs.report(q).ok
     r = sp.plan_posture(cell, sp.Hole([0.62, 0.30615, 0.60087], [1, 0, 0], thrust=200.0, torque=2.0))
     assert r.status == "infeasible"
+
+
+def test_random_box_pairs_measure_what_the_qp_says():
+    rng = np.random.default_rng(4)
+    worst, overlaps = 0.0, 0
+    for k in range(120):
+        s1, s2 = rng.uniform(0.02, 0.8, 3), rng.uniform(0.02, 0.8, 3)
+        T1 = _T(Rotation.random(random_state=int(rng.integers(1e9))).as_matrix(), np.zeros(3))
+        T2 = _T(np.eye(3) if k % 3 == 0 else Rotation.random(random_state=int(rng.integers(1e9))).as_matrix(),
+                rng.normal(size=3) * 0.5)
+        ref = qp_distance(s1, T1, s2, T2)
+        got = scene_distance(s1, T1, s2, T2)
+        if ref < 1e-7:
+            overlaps += 1
+            assert got == 0.0
+        else:
+            worst = max(worst, abs(got - ref))
+    assert worst < 1e-6 and 10 < overlaps < 110, (worst, overlaps)

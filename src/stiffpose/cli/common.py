@@ -16,7 +16,7 @@ from rich.markup import escape
 
 from stiffpose import frames
 from stiffpose.errors import InfeasibleError, InputError, SolverError, StiffposeError
-from stiffpose.io.files import dumps, write_atomic
+from stiffpose.io.files import dumps, json_chunks, write_atomic
 from stiffpose.status import EXIT_INPUT, EXIT_SOLVER, Status
 
 out = Console(markup=False, width=None if sys.stdout.isatty() else 172)
@@ -145,15 +145,29 @@ def emit(result: dict, as_json: bool, folder: Optional[Path], name: str = "resul
 def finish(result, as_json: bool, folder: Optional[Path], figures: bool = True) -> None:
     """The end of every command that has a :class:`~stiffpose.problems.Result`: result.json first,
     then the figures, then the tables; the exit code from the status."""
-    d = result.to_dict()
-    if folder is not None:
-        emit(d, False, folder)                      # the answer is safe before any figure is drawn
-    written = result.figures(folder) if folder is not None and figures else []
-    if written:
-        d["figures"] = [str(w) for w in written]
-        emit(d, False, folder)
-    if as_json:
-        sys.stdout.write(dumps(d) + "\n")
+    stream = result.json_stream()
+    if stream is not None:                          # a long list: written item by item, never held whole
+        def chunks(extra=None):
+            h, k, items = result.json_stream()
+            return json_chunks({**h, **(extra or {})}, k, items)
+        if folder is not None:
+            write_atomic(Path(folder) / "result.json", chunks())
+        written = result.figures(folder) if folder is not None and figures else []
+        if written:
+            write_atomic(Path(folder) / "result.json", chunks({"figures": [str(w) for w in written]}))
+        if as_json:
+            for piece in chunks({"figures": [str(w) for w in written]} if written else None):
+                sys.stdout.write(piece)
+    else:
+        d = result.to_dict()
+        if folder is not None:
+            emit(d, False, folder)                      # the answer is safe before any figure is drawn
+        written = result.figures(folder) if folder is not None and figures else []
+        if written:
+            d["figures"] = [str(w) for w in written]
+            emit(d, False, folder)
+        if as_json:
+            sys.stdout.write(dumps(d) + "\n")
     if not as_json:
         for t in result.tables():
             out.print(t)

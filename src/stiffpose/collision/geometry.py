@@ -124,8 +124,6 @@ class Body:
     centres: np.ndarray
     radii: np.ndarray
     box_half: np.ndarray | None = None
-    hull_vertices: np.ndarray | None = None          # (V, 3) in the body's geometry frame
-    hull_planes: np.ndarray | None = None            # (F, 4): n · x ≤ d inside the hull
 
 
 def _fcl_mesh(m):
@@ -137,43 +135,34 @@ def _fcl_mesh(m):
     return bvh
 
 
-def _planes(m) -> np.ndarray:
-    """``(F, 4)`` face planes ``n · x ≤ d`` of a convex mesh (one per triangle)."""
-    n = np.asarray(m.face_normals, float)
-    d = np.einsum("fi,fi->f", n, np.asarray(m.vertices, float)[np.asarray(m.faces)[:, 0]])
-    return np.column_stack([n, d])
+def _fcl_convex(h):
+    import fcl
+    faces = np.hstack([np.full((len(h.faces), 1), 3), h.faces]).ravel()
+    return fcl.Convex(np.asarray(h.vertices, float), len(h.faces), faces)
 
 
 @per_thread(maxsize=256)
 def _geometry(size: tuple | None, mesh: str | None, scale: tuple = (1.0, 1.0, 1.0)):
-    """FCL geometries (hull, exact), covering spheres, the hull's vertices and face planes of a box or a
-    mesh file, memoised per thread: FCL geometries are shared by the CollisionObjects of that thread's
-    scenes.
-
-    Every geometry is a triangle BVH: FCL's distance between two triangle sets is exact, while its GJK
-    distance between primitives or convex shapes (fcl.Box, fcl.Convex) overestimates by millimetres
-    when faces are coplanar — a box ending flush with a table edge read 12 mm for a true 0.4 mm
-    (tests/test_collision_exact.py). Triangles do not see one body wholly inside another: the
-    scene tests that with the hull vertices and planes (:func:`stiffpose.collision.contain`)."""
-    import trimesh
+    """FCL geometries (hull, exact) and covering spheres of a box or a mesh file, memoised per
+    thread: FCL geometries are shared by the CollisionObjects of that thread's scenes."""
+    import fcl
     if size is not None:
-        m = trimesh.creation.box(extents=np.asarray(size, float))
+        box = fcl.Box(*size)
         c, r = _box_spheres(size)
-        bvh = _fcl_mesh(m)
-        return bvh, bvh, c, r, np.asarray(m.vertices, float), _planes(m)
+        return box, box, c, r
     m = load_mesh(mesh, scale)
     h = m.convex_hull
     c, r = _cover_spheres(h)
-    return _fcl_mesh(h), _fcl_mesh(m), c, r, np.asarray(h.vertices, float), _planes(h)
+    return _fcl_convex(h), _fcl_mesh(m), c, r
 
 
 def make_body(name, link, mesh_index, T_local, size=None, mesh: Path | None = None,
               scale=(1.0, 1.0, 1.0)) -> Body:
     """A body for the scene: a box of ``size (3,) [m]`` or a ``mesh`` file (scaled), placed by ``T_local``."""
-    hull, exact, c, r, v, pl = _geometry(None if size is None else tuple(float(v) for v in size),
-                                         None if mesh is None else str(mesh), tuple(float(v) for v in scale))
+    hull, exact, c, r = _geometry(None if size is None else tuple(float(v) for v in size),
+                                  None if mesh is None else str(mesh), tuple(float(v) for v in scale))
     half = None if size is None else np.asarray(size, float) / 2
-    return Body(name, link, mesh_index, np.asarray(T_local, float), hull, exact, c, r, half, v, pl)
+    return Body(name, link, mesh_index, np.asarray(T_local, float), hull, exact, c, r, half)
 
 
 def fcl_transform(T):

@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from stiffpose.collision.contain import contained
 from stiffpose.collision.geometry import ADJACENT, Body, fcl_transform, make_body
 from stiffpose.collision.objects import ClearanceReport, LazyObjects
 
@@ -174,12 +173,12 @@ class CollisionScene:
         obj = fcl.CollisionObject(g.exact, fcl_transform(g.T_local))
         poses = self.body_poses(np.zeros(self.robot.n))
         req = fcl.CollisionRequest
-        for i, b in enumerate(self.bodies):              # the base: its hull counts (nothing goes inside it)
-            if b.link == 0 and (fcl.collide(fcl.CollisionObject(b.exact, fcl_transform(poses[i])), obj, req(),
-                                            fcl.CollisionResult()) or contained(g, g.T_local, b, poses[i], False)):
+        for i, b in enumerate(self.bodies):
+            if b.link == 0 and fcl.collide(fcl.CollisionObject(b.exact, fcl_transform(poses[i])), obj, req(),
+                                           fcl.CollisionResult()):
                 return b.name
         for s, so in zip(self.static, self.static_objects):
-            if fcl.collide(so, obj, req(), fcl.CollisionResult()) or contained(g, g.T_local, s, s.T_local, True):
+            if fcl.collide(so, obj, req(), fcl.CollisionResult()):
                 return s.name
         return None
 
@@ -197,18 +196,17 @@ class CollisionScene:
 
     def pair_distance(self, i: int, j: int, static: bool, poses, objs, kind: str = "exact") -> float:
         """Distance [m] of body ``i`` to static body ``j`` (``static``) or to body ``j`` at ``poses``:
-        the triangle BVHs' distance (exact), 0 when one body lies wholly inside the other
-        (:mod:`stiffpose.collision.contain`). ``kind`` "hull": of the convex hulls (a lower bound);
-        ``objs``: the poses' FCL objects of that kind (:meth:`objects`)."""
-        if static:
-            other, To = self.static[j], self.static[j].T_local
-            ob = (self._static_hull if kind == "hull" else self.static_objects)[j]
-        else:
-            other, To, ob = self.bodies[j], poses[j], objs[j]
-        d = self.distance(objs[i], ob)
-        if d > 0.0 and contained(self.bodies[i], poses[i], other, To, exact=kind == "exact"):
-            return 0.0
-        return d
+        two boxes exactly (:mod:`stiffpose.collision.boxes` — FCL's GJK box–box distance is off by
+        millimetres at coplanar faces), anything else by FCL on ``objs``, the poses' objects of
+        ``kind`` ("hull": convex hulls, a lower bound; "exact": the meshes; :meth:`objects`)."""
+        a = self.bodies[i]
+        other, To = (self.static[j], self.static[j].T_local) if static else (self.bodies[j], poses[j])
+        if a.box_half is not None and other.box_half is not None:
+            from stiffpose.collision.boxes import box_box
+            return float(box_box(np.ascontiguousarray(poses[i], float), a.box_half,
+                                 np.ascontiguousarray(To, float), other.box_half))
+        ob = ((self._static_hull if kind == "hull" else self.static_objects)[j] if static else objs[j])
+        return self.distance(objs[i], ob)
 
     def _in_part(self, i: int, j: int, static: bool, part: str) -> bool:
         if part == "all":
@@ -262,9 +260,10 @@ class CollisionScene:
         """Exact clearance and self-distance of posture ``q (6,)``.
 
         The minimum over pairs of the exact-mesh distances: pairs are visited in
-        order of their hull distance (a lower bound), and the search stops when
-        the next bound exceeds the smallest exact distance found — the result is
-        the same as computing every pair on the meshes.
+        order of their sphere bound, skipped when their hull distance (a lower
+        bound too) exceeds the smallest exact distance found, and the search stops
+        when the next sphere bound does — the result is the same as computing every
+        pair on the meshes.
 
         >>> import stiffpose as sp
         >>> cell = sp.load_scenario(sp.robot.data_root() / "scenarios/cells/m10ia_drilling_cell.toml")
@@ -275,16 +274,19 @@ class CollisionScene:
         poses = self.body_poses(q)
         hull = self.objects(poses, "hull")
         ex = self.objects(poses, "exact")
+        lo, ls = self.lower_bounds(np.asarray(q, float)[None])
 
         def minimum(pairs, static):
             if not pairs:
                 return np.inf, ("", "")
-            lb = [self.pair_distance(i, j, static, poses, hull, "hull") for i, j in pairs]
+            sph = (lo if static else ls)[0]                  # sphere bounds: the visiting order
             best, who = np.inf, ("", "")
-            for k in np.argsort(lb):
-                if lb[k] > best:
+            for k in np.argsort(sph, kind="stable"):
+                if sph[k] > best:
                     break
                 i, j = pairs[k]
+                if self.pair_distance(i, j, static, poses, hull, "hull") > best:
+                    continue
                 d = self.pair_distance(i, j, static, poses, ex)
                 if d < best:
                     best = d

@@ -44,15 +44,38 @@ def dumps(x) -> str:
     return json.dumps(jsonable(x), indent=2, allow_nan=False)
 
 
-def write_atomic(path: Path, data: str | bytes) -> Path:
-    """Write a file so that it is either complete or absent (temp file + rename)."""
+def json_chunks(head: dict, key: str, items):
+    """JSON text of ``{**head, key: [*items]}`` in pieces, one item at a time: a long list is never held
+    as one string (nor as one converted object).
+
+    >>> json.loads("".join(json_chunks({"a": 1}, "holes", iter([{"b": np.float64(2.0)}, {"b": np.nan}]))))
+    {'a': 1, 'holes': [{'b': 2.0}, {'b': None}]}
+    """
+    yield "{\n"
+    for k, v in head.items():
+        yield f"  {json.dumps(str(k))}: {json.dumps(jsonable(v), allow_nan=False)},\n"
+    yield f"  {json.dumps(key)}: ["
+    sep = "\n    "
+    for it in items:
+        yield sep + json.dumps(jsonable(it), allow_nan=False)
+        sep = ",\n    "
+    yield "\n  ]\n}\n"
+
+
+def write_atomic(path: Path, data) -> Path:
+    """Write a file so that it is either complete or absent (temp file + rename); ``data`` is text,
+    bytes or an iterable of text pieces (written as they come)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     mode = "wb" if isinstance(data, bytes) else "w"
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, mode) as f:
-            f.write(data)
+            if isinstance(data, (str, bytes)):
+                f.write(data)
+            else:
+                for piece in data:
+                    f.write(piece)
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)

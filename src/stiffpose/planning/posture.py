@@ -257,19 +257,5 @@ def _verified_status(robot):
     return Status.FEASIBLE, "links not collision-checked: the robot has no collision meshes"
 
 
-def plan_postures(scene, holes, objective: str = "norm", tilt_deg: float = 0.0, progress: bool = False,
-                  **kw) -> list[PostureResult]:
-    """:func:`plan_posture` for every hole, in order (with an optional progress bar).
-
-    >>> import stiffpose as sp
-    >>> s = sp.load_scenario(sp.data_root() / "scenarios/cells/m10ia_drilling_cell.toml")
-    >>> rs = plan_postures(s, [Hole([0.75, y, 0.55], [0, 0, -1]) for y in (-0.3, -0.1)])
-    >>> [r.status.value for r in rs]
-    ['optimal', 'optimal']
-    """
-    holes = list(holes)
-    it = holes
-    if progress and len(holes) > 1:
-        from rich.progress import track
-        it = track(holes, description="planning postures")
-    return [plan_posture(scene, h, objective, tilt_deg, **kw) for h in it]
+# the batch (parallel for long lists) lives in planning/batch.py; its name stays importable from here
+from stiffpose.planning.batch import plan_postures  # noqa: E402,F401

@@ -31,6 +31,11 @@ class Result:
         """JSON-safe content (units in the key names or a ``units`` entry)."""
         return {"status": self.status.value, "reason": self.reason, "notes": list(self.notes)}
 
+    def json_stream(self):
+        """``(head dict, key, iterable of item dicts)`` when the result is a long list best written item
+        by item (:func:`stiffpose.io.files.json_chunks`), else None (then :meth:`to_dict` is written)."""
+        return None
+
     def tables(self) -> list:
         """Rich renderables for the terminal, most important first."""
         return []

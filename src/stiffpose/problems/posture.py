@@ -22,6 +22,8 @@ from stiffpose.problems.common import fmt, gain_note, hole_defaults, holes_of, s
 from stiffpose.status import worst
 
 KIND = "posture"
+#: hole lists longer than this are written to result.json hole by hole
+STREAM_MIN = 200
 KEYS = ("scenario", "objective", "tilt_deg", "length_unit", "defaults", "holes", "holes_csv")
 
 
@@ -68,6 +70,12 @@ class PostureBatch(Result):
 
     def to_dict(self) -> dict:
         return {"kind": KIND, **super().to_dict(), "holes": [r.to_dict() for r in self.results]}
+
+    def json_stream(self):
+        """Long lists are written hole by hole (the same JSON as :meth:`to_dict`)."""
+        if len(self.results) <= STREAM_MIN:
+            return None
+        return {"kind": KIND, **Result.to_dict(self)}, "holes", (r.to_dict() for r in self.results)
 
     def tables(self) -> list:
         if len(self.results) > 200:

@@ -1,0 +1,63 @@
+"""Long hole lists: planned in worker processes with the serial answers, written to result.json hole by
+hole with the same JSON as the whole-object writer."""
+
+import json
+
+import numpy as np
+from typer.testing import CliRunner
+
+import stiffpose as sp
+from conftest import ROOT
+from stiffpose.cli import app
+from stiffpose.planning import batch
+
+CELL = ROOT / "scenarios/cells/m10ia_drilling_cell.toml"
+
+
+def _holes(n, seed=1):
+    rng = np.random.default_rng(seed)
+    out = []
+    for i in range(n):
+        if rng.random() < 0.75:
+            out.append(sp.Hole([rng.uniform(0.72, 1.3), rng.uniform(-0.45, 0.1), 0.55], [0, 0, -1], name=f"T{i}"))
+        else:
+            out.append(sp.Hole([0.62, rng.uniform(0.18, 0.42), rng.uniform(0.58, 0.72)], [1, 0, 0], name=f"F{i}"))
+    return out
+
+
+def test_workers_give_the_serial_answers():
+    cell = sp.load_scenario(CELL)
+    holes = _holes(batch.PARALLEL_MIN + 6)
+    par = sp.plan_postures(cell, holes, workers=2, baselines=False)
+    ser = sp.plan_postures(cell, holes, workers=1, baselines=False)
+    assert [r.hole.name for r in par] == [h.name for h in holes]
+    for a, b in zip(par, ser):
+        assert a.status == b.status and a.reason == b.reason
+        if a.status.answered:
+            assert np.array_equal(a.q, b.q) and a.objective == b.objective
+    assert sum(r.status.answered for r in par) > 40
+
+
+def test_a_long_list_is_streamed_to_the_same_json(tmp_path):
+    n = 210                                                   # over problems.posture.STREAM_MIN
+    lines = ["name,x,y,z,nx,ny,nz"] + [f"{h.name},{h.point[0]:.6f},{h.point[1]:.6f},{h.point[2]:.6f},"
+                                       f"{h.axis[0]:g},{h.axis[1]:g},{h.axis[2]:g}" for h in _holes(n, seed=2)]
+    csvp = tmp_path / "holes.csv"
+    csvp.write_text("\n".join(lines) + "\n")
+    res = CliRunner().invoke(app, ["posture", "--holes", str(csvp), "--out", str(tmp_path / "o"), "--json"])
+    assert res.exit_code in (0, 1), res.stderr
+    streamed = json.loads((tmp_path / "o" / "result.json").read_text())
+    assert json.loads(res.stdout) == streamed
+    assert len(streamed["holes"]) == n and streamed["kind"] == "posture" and "figures" in streamed
+    # the whole-object writer gives the same JSON
+    from stiffpose.io.files import dumps
+    from stiffpose.problems.posture import PostureBatch
+    results = sp.plan_postures(sp.load_scenario(CELL), sp.read_holes(csvp, {"thrust": 250.0, "torque": 0.0,
+                                                                             "lateral": 0.0}))
+    whole = json.loads(dumps(PostureBatch(streamed_status(streamed), streamed["reason"], tuple(streamed["notes"]),
+                                          results=tuple(results)).to_dict()))
+    assert whole["holes"] == streamed["holes"]
+
+
+def streamed_status(d):
+    return sp.Status(d["status"])
