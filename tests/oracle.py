@@ -82,12 +82,7 @@ def link_poses(q, path: str = str(URDF)) -> dict:
 
 @lru_cache(maxsize=16)
 def _bvh(path: str):
-    m = trimesh.load(path, force="mesh")
-    b = fcl.BVHModel()
-    b.beginModel(len(m.vertices), len(m.faces))
-    b.addSubModel(np.asarray(m.vertices, float), np.asarray(m.faces, np.int64))
-    b.endModel()
-    return b
+    return _bvh_of(trimesh.load(path, force="mesh"))
 
 
 def _obj(geom, T):

@@ -61,3 +61,16 @@ def test_a_long_list_is_streamed_to_the_same_json(tmp_path):
 
 def streamed_status(d):
     return sp.Status(d["status"])
+
+
+def test_inner_loop_options_keep_the_answer():
+    """report=False (placement's inner loop) decides each posture exactly but skips the clearance report:
+    the same posture and deflection, clearance NaN."""
+    cell = sp.load_scenario(CELL)
+    for h in _holes(8, seed=5):
+        full = sp.plan_posture(cell, h, baselines=False)
+        fast = sp.plan_posture(cell, h, baselines=False, diagnose=False, report=False)
+        assert full.status == fast.status
+        if full.status.answered:
+            assert np.array_equal(full.q, fast.q) and full.objective == fast.objective
+            assert np.isnan(fast.clearance) and full.clearance >= cell.clearance
