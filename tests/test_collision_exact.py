@@ -103,3 +103,18 @@ def test_random_box_pairs_measure_what_the_qp_says():
         else:
             worst = max(worst, abs(got - ref))
     assert worst < 1e-6 and 10 < overlaps < 110, (worst, overlaps)
+
+
+def test_boxes_apart_only_along_an_edge_cross_axis():
+    """Two unit cubes that no face normal separates, only the cross product of two edges: 0.114 m apart
+    by the QP (a separating-axis test without the 9 edge axes calls them overlapping)."""
+    Ra = [[-0.2515151884889347, 0.3269675755437643, 0.9109513238929993],
+          [0.21591845485740324, -0.8985318439952926, 0.3821253016726454],
+          [0.9434613562893642, 0.2928015195818688, 0.15539607240590536]]
+    Rb = [[-0.32321236357065974, 0.5011643251243592, 0.8027254121165676],
+          [-0.7794645693830902, -0.6220021349115362, 0.07448710789072777],
+          [0.5366272012407697, -0.601620863491399, 0.5916786150439797]]
+    Ta, Tb = _T(np.array(Ra), np.zeros(3)), _T(np.array(Rb), [1.4529107404227817, -0.7039484482276696, -0.08531662823445843])
+    ref = qp_distance([1, 1, 1], Ta, [1, 1, 1], Tb)
+    assert ref == pytest.approx(0.1137, abs=2e-4)
+    assert scene_distance([1, 1, 1], Ta, [1, 1, 1], Tb) == pytest.approx(ref, abs=1e-6)
