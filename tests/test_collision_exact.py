@@ -118,3 +118,21 @@ def test_boxes_apart_only_along_an_edge_cross_axis():
     ref = qp_distance([1, 1, 1], Ta, [1, 1, 1], Tb)
     assert ref == pytest.approx(0.1137, abs=2e-4)
     assert scene_distance([1, 1, 1], Ta, [1, 1, 1], Tb) == pytest.approx(ref, abs=1e-6)
+
+
+def test_hull_distances_are_trusted_only_with_their_slack():
+    """A mesh's convex hull is a lower bound of its distance — but FCL's GJK reads hull–box distances
+    slightly long (21 µm seen here); the scene lets a hull clear a pair only HULL_SLACK (1 mm) beyond the
+    threshold, ten times what random postures of the bundled cell show."""
+    from stiffpose.collision.scene import HULL_SLACK
+    cell = sp.load_scenario(CELL)
+    cs = cell.collision()
+    worst = 0.0
+    for q in np.random.default_rng(3).uniform(cell.robot.lower, cell.robot.upper, (200, 6)):
+        P = cs.body_poses(q)
+        ex, hu = cs.objects(P, "exact"), cs.objects(P, "hull")
+        for i, j in cs.obstacle_pairs:
+            d = cs.pair_distance(i, j, True, P, ex)
+            if 0 < d < 0.05:
+                worst = max(worst, cs.pair_distance(i, j, True, P, hu, "hull") - d)
+    assert worst < HULL_SLACK / 10, worst

@@ -32,6 +32,11 @@ from stiffpose.collision.objects import ClearanceReport, LazyObjects
 
 __all__ = ["ClearanceReport", "CollisionScene"]
 
+#: what a convex hull's GJK distance is trusted to [m]: a hull clears a pair only this far beyond the
+#: threshold (GJK against a mesh's hull read up to 21 µm long in the bundled cell, and box–box up to
+#: 8 mm at flush faces — boxes are measured exactly, collision.boxes)
+HULL_SLACK = 1e-3
+
 class CollisionScene:
     """Robot + tool + obstacles, with batched conservative filtering and exact checks."""
 
@@ -237,7 +242,7 @@ class CollisionScene:
                     continue
                 if hull is None:
                     hull = self.objects(poses, "hull")
-                if passes(self.pair_distance(i, j, static, poses, hull, "hull")):
+                if passes(self.pair_distance(i, j, static, poses, hull, "hull") - HULL_SLACK):
                     continue
                 if exact is None:
                     exact = self.objects(poses, "exact")
@@ -252,8 +257,8 @@ class CollisionScene:
         i, j = (self.obstacle_pairs if static else self.self_pairs)[k]
         for kind in ("hull", "exact"):
             d = self.pair_distance(i, j, static, poses, self.objects(poses, kind), kind)
-            if kind == "hull" and d >= threshold and d > 0:
-                return d
+            if kind == "hull" and d - HULL_SLACK >= threshold and d > 0:
+                return d - HULL_SLACK
         return d
 
     def report(self, q) -> ClearanceReport:
@@ -285,7 +290,7 @@ class CollisionScene:
                 if sph[k] > best:
                     break
                 i, j = pairs[k]
-                if self.pair_distance(i, j, static, poses, hull, "hull") > best:
+                if self.pair_distance(i, j, static, poses, hull, "hull") - HULL_SLACK > best:
                     continue
                 d = self.pair_distance(i, j, static, poses, ex)
                 if d < best:
