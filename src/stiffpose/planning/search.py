@@ -93,6 +93,12 @@ class Search:
         """The tool frame of direction ``d`` turned by ``gamma`` [rad] about its axis, at the hole."""
         return transform(self.R0[d] @ rot_z(gamma), self.hole.point)
 
+    def _arm_clear(self, d: int, q, lb, gamma: float) -> bool:
+        """The arm (link_1 … link_5) of posture ``q`` at direction ``d``, turn ``gamma``, is clear — its
+        pairs (sphere bounds ``lb``) and the tool's axis core against it (collision.core); with the
+        TCP on J6's axis this holds for every γ of the (direction, branch)."""
+        return self.cs.feasible(q, lb, part="arm") and core_hits_arm(self.cs, q, self._T(d, gamma)) is None
+
     def postures(self, d: int, s: int, gammas: np.ndarray):
         """In-limit, margin-feasible postures of branch slot ``s`` at direction ``d`` for γ values."""
         R = self.R0[d] @ rot_z(gammas)
@@ -118,9 +124,7 @@ class Search:
             # the arm (link_1 … link_5) is the same for every γ: one check of the sampled
             # γ = 0 posture decides the group (its sphere bounds come from one batched call);
             # so does the tool's axis core against the arm (collision.core)
-            lo1, ls1 = self._arm_bounds(d, s)
-            self._memo[arm_key] = (self.cs.feasible(self.q[d, 0, s], (lo1, ls1), part="arm")
-                                   and core_hits_arm(self.cs, self.q[d, 0, s], self._T(d, 0.0)) is None)
+            self._memo[arm_key] = self._arm_clear(d, self.q[d, 0, s], self._arm_bounds(d, s), 0.0)
             if not self._memo[arm_key]:
                 return None
         seen = self._memo.setdefault((d, s), {})        # γ (rounded) → posture or None, this (d, s)
@@ -148,8 +152,7 @@ class Search:
                 r = int(np.searchsorted(idx, j))
                 lb = (lo[r], ls[r])
                 if split and arm_key not in self._memo:
-                    self._memo[arm_key] = (self.cs.feasible(q[j], lb, part="arm")
-                                           and core_hits_arm(self.cs, q[j], self._T(d, float(g))) is None)
+                    self._memo[arm_key] = self._arm_clear(d, q[j], lb, float(g))
                     if not self._memo[arm_key]:
                         return None
                 if self.cs.feasible(q[j], lb, part="wrist" if split else "all"):
