@@ -145,29 +145,23 @@ def emit(result: dict, as_json: bool, folder: Optional[Path], name: str = "resul
 def finish(result, as_json: bool, folder: Optional[Path], figures: bool = True) -> None:
     """The end of every command that has a :class:`~stiffpose.problems.Result`: result.json first,
     then the figures, then the tables; the exit code from the status."""
-    stream = result.json_stream()
-    if stream is not None:                          # a long list: written item by item, never held whole
-        def chunks(extra=None):
-            h, k, items = result.json_stream()
-            return json_chunks({**h, **(extra or {})}, k, items)
-        if folder is not None:
-            write_atomic(Path(folder) / "result.json", chunks())
-        written = result.figures(folder) if folder is not None and figures else []
-        if written:
-            write_atomic(Path(folder) / "result.json", chunks({"figures": [str(w) for w in written]}))
-        if as_json:
-            for piece in chunks({"figures": [str(w) for w in written]} if written else None):
-                sys.stdout.write(piece)
-    else:
-        d = result.to_dict()
-        if folder is not None:
-            emit(d, False, folder)                      # the answer is safe before any figure is drawn
-        written = result.figures(folder) if folder is not None and figures else []
-        if written:
-            d["figures"] = [str(w) for w in written]
-            emit(d, False, folder)
-        if as_json:
-            sys.stdout.write(dumps(d) + "\n")
+    whole = result.to_dict() if result.json_stream() is None else None
+
+    def pieces(extra: dict):
+        """result.json's text: a long list item by item (never held whole), else the result's dict."""
+        if whole is not None:
+            return [dumps({**whole, **extra}) + "\n"]
+        head, key, items = result.json_stream()            # a fresh pass over the items each time
+        return json_chunks({**head, **extra}, key, items)
+    if folder is not None:
+        write_atomic(Path(folder) / "result.json", pieces({}))     # the answer is safe before any figure
+    written = result.figures(folder) if folder is not None and figures else []
+    extra = {"figures": [str(w) for w in written]} if written else {}
+    if written:
+        write_atomic(Path(folder) / "result.json", pieces(extra))
+    if as_json:
+        for piece in pieces(extra):
+            sys.stdout.write(piece)
     if not as_json:
         for t in result.tables():
             out.print(t)
