@@ -187,11 +187,12 @@ def capability_map(robot, voxel: float = 0.05, directions: int = 50, wrench=None
     if progress:
         from rich.progress import track
         it = track(it, description="capability map", total=len(range(0, len(c), block)))
-    fast = wrench is None and robot.opw is not None and _margins(limits) is not None
+    margins = _margins(limits)
+    fast = wrench is None and robot.opw is not None and margins is not None
     for a in it:
         cc = c[a:a + block]
         if fast:
-            frac[a:a + block] = _reachable_block(robot, cc, alpha, beta, gam, limits).any(axis=-1).mean(axis=1)
+            frac[a:a + block] = _reachable_block(robot, cc, alpha, beta, gam, margins).any(axis=-1).mean(axis=1)
             continue
         _, feas, _, obj = _eval_block(robot, cc, alpha, beta, gam, wrench, limits)
         anyf = feas.any(axis=(-1, -2))              # (b, D)
@@ -211,8 +212,9 @@ def _margins(limits):
     return m if np.all(m > 0) else None
 
 
-def _reachable_block(robot, centres, alpha, beta, gam, limits):
-    """(b, D, G) bool: some OPW branch in the limits and margins, compiled (kinematics.opw_fast)."""
+def _reachable_block(robot, centres, alpha, beta, gam, margins):
+    """(b, D, G) bool: some OPW branch in the limits and ``margins`` (:func:`_margins`), compiled
+    (kinematics.opw_fast)."""
     from stiffpose.kinematics import opw_fast
     b, D, G = len(centres), len(alpha), len(gam)
     R = abg_to_matrix(alpha[:, None], beta[:, None], gam[None, :])                     # (D, G, 3, 3)
@@ -224,7 +226,7 @@ def _reachable_block(robot, centres, alpha, beta, gam, limits):
     o = robot.opw
     opw_fast.reachable(o.geometry, o.sign_corrections, o.offsets, robot.opw_frames[0], robot.opw_frames[1],
                        T.reshape(-1, 4, 4), np.ascontiguousarray(robot.lower, float),
-                       np.ascontiguousarray(robot.upper, float), _margins(limits), out)
+                       np.ascontiguousarray(robot.upper, float), margins, out)
     return out.reshape(b, D, G)
 
 
