@@ -74,3 +74,11 @@ def test_inner_loop_options_keep_the_answer():
         if full.status.answered:
             assert np.array_equal(full.q, fast.q) and full.objective == fast.objective
             assert np.isnan(fast.clearance) and full.clearance >= cell.clearance
+
+
+def test_workers_must_be_a_positive_integer():
+    import pytest
+    cell = sp.load_scenario(CELL)
+    for bad in (0, -1, 1.5):
+        with pytest.raises(ValueError, match="workers: expected a positive integer"):
+            sp.plan_postures(cell, _holes(2), workers=bad)
