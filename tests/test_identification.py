@@ -193,6 +193,23 @@ def test_cli_says_what_is_missing(robot, tmp_path):
     assert "3 equations for 6 unknowns" in res.output and "no joint" in res.output
 
 
+def test_what_is_missing_comes_from_the_data_notes_not_their_wording(robot):
+    """missing() lists the notes about the data (rank, noise dof) once each, whatever a method's own
+    notes say (they once were matched by their first word)."""
+    from dataclasses import replace
+    from stiffpose.problems.identification import missing
+    g = np.random.default_rng(2)
+    m = sp.simulate_measurements(robot, g.uniform(-1, 1, (1, 6)), g.normal(0, 200, (1, 6)), noise="tracker",
+                                 rng=3, rotations=False)
+    rs = [sp.identify(m, robot, meth) for meth in ("wls", "bounded")]
+    assert rs[0].data_notes == rs[1].data_notes and rs[0].data_notes[0].startswith("rank 3 of 6")
+    assert all(t in r.notes for r in rs for t in r.data_notes)
+    lines = missing(rs, robot)
+    assert lines[:-1] == list(rs[0].data_notes) and "not identifiable by any method" in lines[-1]
+    worded = replace(rs[1], notes=rs[1].notes + ("rank-revealing QR used",))
+    assert missing([rs[0], worded], robot) == lines
+
+
 def test_bounded_matches_scipy_lsq_linear(robot):
     """The bounded estimator against scipy's lsq_linear on B built from the URDF by finite differences."""
     from scipy.optimize import lsq_linear

@@ -87,8 +87,14 @@ class Scenario:
         self.__dict__.update(d)
 
     def with_obstacles(self, extra) -> "Scenario":
-        """The same cell with more obstacles (e.g. a placed worktable)."""
-        return replace(self, obstacles=tuple(self.obstacles) + tuple(extra))
+        """The same cell with more obstacles (e.g. a placed worktable).  When this cell's collision
+        scene is built, the new cell's shares its robot part (:meth:`CollisionScene.with_obstacles`)."""
+        extra = tuple(extra)
+        out = replace(self, obstacles=tuple(self.obstacles) + extra)
+        cs = self.__dict__.get("_collision")
+        if cs is not None:
+            object.__setattr__(out, "_collision", cs.with_obstacles(extra))
+        return out
 
     def collision(self):
         """The :class:`stiffpose.collision.CollisionScene` of this cell: built on first use (once,

@@ -113,3 +113,20 @@ def box_box(Ta, ha, Tb, hb):
                         continue
                     best = min(best, _seg_seg(va[m], va[m | bit], vb[k], vb[k | bit2]))
     return best
+
+
+@nb.njit(cache=True, nogil=True)
+def points_box(V, Tv, Tb, hb, below):
+    """The least distance [m] of the points ``V (m, 3)`` (in the frame ``Tv (4, 4)``) to the box of half
+    sides ``hb`` at ``Tb``, or the first one found below ``below`` — the points of a mesh: an upper
+    bound on the mesh's own distance to the box, so a value below a threshold proves the mesh is too."""
+    best = np.inf
+    for n in range(V.shape[0]):
+        x, y, z = V[n, 0], V[n, 1], V[n, 2]
+        px = Tv[0, 3] + Tv[0, 0] * x + Tv[0, 1] * y + Tv[0, 2] * z
+        py = Tv[1, 3] + Tv[1, 0] * x + Tv[1, 1] * y + Tv[1, 2] * z
+        pz = Tv[2, 3] + Tv[2, 0] * x + Tv[2, 1] * y + Tv[2, 2] * z
+        best = min(best, _point_box(px, py, pz, Tb, hb))
+        if best < below:
+            break
+    return best

@@ -65,7 +65,7 @@ def _cores(cs, T_tcp):
     """FCL objects of the core cylinders with the TCP at ``T_tcp (4, 4)``."""
     import fcl
     out = []
-    for radius, t0, t1 in core_cylinders(cs):
+    for radius, t0, t1 in cs.cores:
         T = T_tcp @ transform(np.eye(3), [0.0, 0.0, 0.5 * (t0 + t1)])
         out.append(fcl.CollisionObject(fcl.Cylinder(radius, t1 - t0), fcl_transform(T)))
     return out
@@ -80,41 +80,54 @@ def _fails(cs, a, b, static: bool) -> bool:
 
 def _frame_along(d) -> np.ndarray:
     """A rotation whose z-axis is the unit vector ``d`` (the core is symmetric about z: any will do)."""
-    z = np.asarray(d, float) / np.linalg.norm(d)
-    x = np.cross([0.0, 1.0, 0.0] if abs(z[1]) < 0.9 else [1.0, 0.0, 0.0], z)
-    x /= np.linalg.norm(x)
-    return np.column_stack([x, np.cross(z, x), z])
+    zx, zy, zz = (float(v) for v in np.asarray(d, float) / np.linalg.norm(d))
+    # x = e × z with e = y (or x when z is near y), normalised; y = z × x
+    x = (zz, 0.0, -zx) if abs(zy) < 0.9 else (0.0, -zz, zy)
+    n = (x[0] ** 2 + x[1] ** 2 + x[2] ** 2) ** 0.5
+    xx, xy, xz = x[0] / n, x[1] / n, x[2] / n
+    return np.array([[xx, zy * xz - zz * xy, zx],
+                     [xy, zz * xx - zx * xz, zy],
+                     [xz, zx * xy - zy * xx, zz]])
 
 
 def _lower_bounds(cs, point, dirs, cyl, samples: int = 9):
-    """``(D, C, J)`` lower bounds [m] on the distance of core cylinder c along direction d to static
-    body j: the nearest of ``samples`` axis points (box distance, or covering spheres for a mesh)
-    minus half their spacing and the radius; and ``(D, C, J)`` bool: an axis point lies strictly
-    inside box j (the core, so the tool, overlaps it — a case triangle distances cannot see)."""
+    """``(D, C, J)`` lower bounds [m] on the distance of core cylinder c at ``point[d]`` along
+    ``dirs[d]`` to static body j: the nearest of ``samples`` axis points (box distance, or covering
+    spheres for a mesh) minus half their spacing and the radius — for a box, the gap along one of
+    its axes where that is larger; and ``(D, C, J)`` bool: an axis point lies strictly inside box j
+    (the core, so the tool, overlaps it — a case triangle distances cannot see)."""
     D, J = len(dirs), len(cs.static)
     out = np.empty((D, len(cyl), J))
     inside = np.zeros((D, len(cyl), J), dtype=bool)
     for c, (radius, t0, t1) in enumerate(cyl):
         t = np.linspace(t0, t1, samples)
         slack = 0.5 * (t1 - t0) / (samples - 1) + radius
-        P = point[None, None] + t[None, :, None] * dirs[:, None]                 # (D, K, 3)
+        P = point[:, None] + t[None, :, None] * dirs[:, None]                    # (D, K, 3)
         for j, b in enumerate(cs.static):
             R, o = b.T_local[:3, :3], b.T_local[:3, 3]
             x = (P - o) @ R
             if b.box_half is not None:
                 gap = np.linalg.norm(np.maximum(np.abs(x) - b.box_half, 0.0), axis=-1)
                 inside[:, c, j] = (np.abs(x) < b.box_half - INSET).all(axis=-1).any(axis=1)
+                # and the gap along the box's own axes (a separating plane): the cylinder spans its axis
+                # segment widened by radius · sin(angle to that axis) — exact for a core facing a box face
+                a = dirs @ R                                                     # (D, 3) axis, box frame
+                lo_c = np.minimum(x[:, 0], x[:, -1]) - radius * np.sqrt(np.maximum(1.0 - a * a, 0.0))
+                hi_c = np.maximum(x[:, 0], x[:, -1]) + radius * np.sqrt(np.maximum(1.0 - a * a, 0.0))
+                sep = np.maximum(lo_c - b.box_half, -b.box_half - hi_c).max(axis=1)
+                out[:, c, j] = np.maximum(gap.min(axis=1) - slack, sep)
             else:
                 gap = (np.linalg.norm(x[:, :, None] - b.centres[None, None], axis=-1) - b.radii).min(axis=-1)
-            out[:, c, j] = gap.min(axis=1) - slack
+                out[:, c, j] = gap.min(axis=1) - slack
     return out, inside
 
 
 def blocked_directions(cs, point, dirs) -> np.ndarray:
-    """For each tool direction ``dirs (D, 3)`` drilling ``point (3,)``: the index of an obstacle the
-    tool's axis core comes closer to than the clearance (so every posture along that direction
-    fails), −1 where none does. ``(D,)`` int. Cheap bounds clear most (direction, obstacle) pairs;
-    FCL decides the rest on the exact geometry.
+    """For each tool direction ``dirs (D, 3)`` drilling ``point (3,)`` — or each row of ``dirs`` at the
+    same row of ``point (D, 3)`` (several holes at once): the index of an obstacle the tool's axis core
+    comes closer to than the clearance (so every posture along that direction fails), −1 where none
+    does. ``(D,)`` int. Cheap bounds clear most (direction, obstacle) pairs; FCL decides the rest on
+    the exact geometry.
 
     >>> import stiffpose as sp
     >>> s = sp.load_scenario(sp.data_root() / "scenarios/cells/m10ia_drilling_cell.toml")
@@ -124,10 +137,10 @@ def blocked_directions(cs, point, dirs) -> np.ndarray:
     import fcl
     dirs = np.asarray(dirs, float).reshape(-1, 3)
     dirs = dirs / np.linalg.norm(dirs, axis=1, keepdims=True)
-    point = np.asarray(point, float)
+    point = np.broadcast_to(np.asarray(point, float), dirs.shape)
     D = len(dirs)
     hit = np.full(D, -1)
-    cyl = core_cylinders(cs)
+    cyl = cs.cores
     if not D or not cyl or not cs.static:
         return hit
     lb, inside = _lower_bounds(cs, point, dirs, cyl)
@@ -140,7 +153,7 @@ def blocked_directions(cs, point, dirs) -> np.ndarray:
         for j in np.flatnonzero(maybe[d].any(axis=0)):
             for c in np.flatnonzero(maybe[d, :, j]):
                 shape, mid = shapes[c]
-                obj = fcl.CollisionObject(shape, fcl_transform(transform(R, point + mid * dirs[d])))
+                obj = fcl.CollisionObject(shape, fcl_transform(transform(R, point[d] + mid * dirs[d])))
                 if _fails(cs, obj, cs.static_objects[j], True):
                     hit[d] = j
                     break
@@ -149,24 +162,32 @@ def blocked_directions(cs, point, dirs) -> np.ndarray:
     return hit
 
 
-def core_hits_arm(cs, q, T_tcp) -> str | None:
+def core_hits_arm(cs, q, T_tcp, poses=None) -> str | None:
     """The arm link (fixed while J6 turns) that the core cylinders touch with the robot at ``q (6,)``
-    and the TCP at ``T_tcp``, or None. Only links the self-collision rule pairs with the tool, the
-    forearm first; a link's convex hull clears most of them before its exact mesh is asked."""
+    and the TCP at ``T_tcp``, or None (``poses``: ``cs.body_poses(q)`` when known). Only links the
+    self-collision rule pairs with the tool, the forearm first; a link's covering spheres, then its
+    convex hull clear most of them before its exact mesh is asked."""
     import fcl
     last = cs.robot.n
     arm = [i for i, b in enumerate(cs.bodies) if 0 <= b.link and last - b.link >= ADJACENT]
-    if not arm:
+    if not arm or not cs.cores:
         return None
-    cores = _cores(cs, T_tcp)
-    if not cores:
-        return None
-    poses = cs.body_poses(q)
+    poses = cs.body_poses(q) if poses is None else poses
+    o, z = T_tcp[:3, 3], T_tcp[:3, 2]
+    cores = None
     for i in sorted(arm, key=lambda k: -cs.bodies[k].link):
         b = cs.bodies[i]
+        v = b.centres @ poses[i][:3, :3].T + poses[i][:3, 3] - o           # sphere centres from the TCP
+        t = v @ z
+        rho = np.linalg.norm(v - t[:, None] * z, axis=1)
+        near = [k for k, (r, t0, t1) in enumerate(cs.cores)                # a sphere reaches the cylinder
+                if (np.hypot(np.maximum(rho - r, 0.0), np.maximum(np.maximum(t0 - t, t - t1), 0.0)) <= b.radii).any()]
+        if not near:
+            continue
+        cores = _cores(cs, T_tcp) if cores is None else cores
         tf = fcl_transform(poses[i])
         hull = fcl.CollisionObject(b.hull, tf)
-        near = [c for c in cores if cs.distance(c, hull) <= 0.0]
+        near = [cores[k] for k in near if cs.distance(cores[k], hull) <= 0.0]
         if near and any(_fails(cs, c, fcl.CollisionObject(b.exact, tf), False) for c in near):
             return b.name
     return None

@@ -124,6 +124,8 @@ class Body:
     centres: np.ndarray
     radii: np.ndarray
     box_half: np.ndarray | None = None
+    #: a mesh's vertices (m, 3) in its own frame (read-only; None for a box)
+    vertices: np.ndarray | None = None
 
 
 def _fcl_mesh(m):
@@ -149,20 +151,22 @@ def _geometry(size: tuple | None, mesh: str | None, scale: tuple = (1.0, 1.0, 1.
     if size is not None:
         box = fcl.Box(*size)
         c, r = _box_spheres(size)
-        return box, box, c, r
+        return box, box, c, r, None
     m = load_mesh(mesh, scale)
     h = m.convex_hull
     c, r = _cover_spheres(h)
-    return _fcl_convex(h), _fcl_mesh(m), c, r
+    v = np.array(m.vertices, float)
+    v.setflags(write=False)
+    return _fcl_convex(h), _fcl_mesh(m), c, r, v
 
 
 def make_body(name, link, mesh_index, T_local, size=None, mesh: Path | None = None,
               scale=(1.0, 1.0, 1.0)) -> Body:
     """A body for the scene: a box of ``size (3,) [m]`` or a ``mesh`` file (scaled), placed by ``T_local``."""
-    hull, exact, c, r = _geometry(None if size is None else tuple(float(v) for v in size),
+    hull, exact, c, r, v = _geometry(None if size is None else tuple(float(v) for v in size),
                                   None if mesh is None else str(mesh), tuple(float(v) for v in scale))
     half = None if size is None else np.asarray(size, float) / 2
-    return Body(name, link, mesh_index, np.asarray(T_local, float), hull, exact, c, r, half)
+    return Body(name, link, mesh_index, np.asarray(T_local, float), hull, exact, c, r, half, v)
 
 
 def fcl_transform(T):

@@ -48,18 +48,8 @@ class CollisionScene:
             self.bodies.append(make_body(m.link, m.body, i, np.eye(4), mesh=m.path, scale=m.scale))
         for g in tool:
             self.bodies.append(make_body(g.name, robot.n, -1, g.T, g.size, g.mesh))
-        self.static = [make_body(g.name, -1, -1, g.T, g.size, g.mesh) for g in obstacles]
-        self.static_objects = []
-        import fcl
-        for b in self.static:
-            self.static_objects.append(fcl.CollisionObject(b.exact, fcl_transform(b.T_local)))
-        self._static_hull = [fcl.CollisionObject(b.hull, fcl_transform(b.T_local)) for b in self.static]
-        moving = [i for i, b in enumerate(self.bodies) if b.link >= 1]
-        self.obstacle_pairs = [(i, j) for i in moving for j in range(len(self.static))]
         self.self_pairs = [(i, j) for i in range(len(self.bodies)) for j in range(i + 1, len(self.bodies))
                            if abs(self.bodies[i].link - self.bodies[j].link) >= ADJACENT]
-        # static sphere centres in world
-        self._sc = [b.T_local[:3, :3] @ b.centres.T + b.T_local[:3, 3:4] for b in self.static]
         # everything the batched queries need is built here, once: a scene is immutable
         # after construction and safe to query from several threads
         r = robot
@@ -68,9 +58,48 @@ class CollisionScene:
                                    for b in self.bodies], dtype=int)
         self._place = np.stack([(r.meshes[b.mesh_index].T_body_mesh if b.mesh_index >= 0 else T_tool0)
                                 @ b.T_local for b in self.bodies]) if self.bodies else np.zeros((0, 4, 4))
-        self._prepare_bounds()
+        self._prepare_spheres()
         self._sweep = self._sweep_bound()
         self._sweep.setflags(write=False)
+        from stiffpose.collision.core import core_cylinders
+        self.cores = tuple(core_cylinders(self))
+        self._set_static(obstacles)
+
+    def with_obstacles(self, extra) -> "CollisionScene":
+        """The same robot and tool with more obstacles (:class:`stiffpose.scenario.Geometry` in world):
+        a new scene that shares this one's robot part (meshes, spheres, self pairs — nothing of it is
+        rebuilt), e.g. for every candidate worktable of a placement search.
+
+        >>> import stiffpose as sp
+        >>> from stiffpose.scenario import Geometry
+        >>> cs = sp.load_scenario(sp.data_root() / "scenarios/cells/m10ia_open_cell.toml").collision()
+        >>> box = Geometry("box", np.eye(4), size=np.array([0.1, 0.1, 0.1]))
+        >>> more = cs.with_obstacles([box])
+        >>> len(more.static) - len(cs.static), more.bodies is cs.bodies
+        (1, True)
+        """
+        import copy
+        out = copy.copy(self)
+        out._set_static(tuple(self.obstacles) + tuple(extra))
+        return out
+
+    def _set_static(self, obstacles) -> None:
+        """The obstacle part of the scene (constructor and :meth:`with_obstacles` only)."""
+        import fcl
+        self.obstacles = tuple(obstacles)
+        self.static = [make_body(g.name, -1, -1, g.T, g.size, g.mesh) for g in self.obstacles]
+        self.static_objects = [fcl.CollisionObject(b.exact, fcl_transform(b.T_local)) for b in self.static]
+        self._static_hull = [fcl.CollisionObject(b.hull, fcl_transform(b.T_local)) for b in self.static]
+        moving = [i for i, b in enumerate(self.bodies) if b.link >= 1]
+        self.obstacle_pairs = [(i, j) for i in moving for j in range(len(self.static))]
+        # static sphere centres in world
+        self._sc = [b.T_local[:3, :3] @ b.centres.T + b.T_local[:3, 3:4] for b in self.static]
+        boxes = [j for j, s in enumerate(self.static) if s.box_half is not None]
+        self._boxes = boxes
+        self._box_R = np.stack([self.static[j].T_local[:3, :3] for j in boxes]) if boxes else np.zeros((0, 3, 3))
+        self._box_t = np.stack([self.static[j].T_local[:3, 3] for j in boxes]) if boxes else np.zeros((0, 3))
+        self._box_h = np.stack([self.static[j].box_half for j in boxes]) if boxes else np.zeros((0, 3))
+        self._pair_o = np.array(self.obstacle_pairs, dtype=int).reshape(-1, 2)
 
     # ------------------------------------------------------------------ poses
     def body_poses(self, q) -> np.ndarray:
@@ -105,19 +134,13 @@ class CollisionScene:
         return rho
 
     # ------------------------------------------------------------------ broad phase
-    def _prepare_bounds(self):
-        """Stacked sphere data for the vectorised bounds (built once, in the constructor)."""
+    def _prepare_spheres(self):
+        """Stacked sphere data of the moving bodies for the vectorised bounds (constructor only)."""
         ks = [len(b.radii) for b in self.bodies]
         self._seg = np.concatenate([[0], np.cumsum(ks)[:-1]])
         self._owner = np.repeat(np.arange(len(self.bodies)), ks)
         self._loc = np.concatenate([b.centres for b in self.bodies] or [np.zeros((0, 3))])   # (K, 3) local
         self._rad = np.concatenate([b.radii for b in self.bodies] or [np.zeros(0)])         # (K,)
-        boxes = [j for j, s in enumerate(self.static) if s.box_half is not None]
-        self._boxes = boxes
-        self._box_R = np.stack([self.static[j].T_local[:3, :3] for j in boxes]) if boxes else np.zeros((0, 3, 3))
-        self._box_t = np.stack([self.static[j].T_local[:3, 3] for j in boxes]) if boxes else np.zeros((0, 3))
-        self._box_h = np.stack([self.static[j].box_half for j in boxes]) if boxes else np.zeros((0, 3))
-        self._pair_o = np.array(self.obstacle_pairs, dtype=int).reshape(-1, 2)
         ia, ib, seg = [], [], []
         for i, j in self.self_pairs:
             a = self._seg[i] + np.arange(len(self.bodies[i].radii))
@@ -129,8 +152,9 @@ class CollisionScene:
         self._sa, self._sb = np.array(ia, int), np.array(ib, int)
         self._sseg = np.array(seg, int)
 
-    def lower_bounds(self, q) -> tuple[np.ndarray, np.ndarray]:
-        """Sphere lower bounds on every pair distance for postures ``q (N, 6)``.
+    def lower_bounds(self, q, poses=None) -> tuple[np.ndarray, np.ndarray]:
+        """Sphere lower bounds on every pair distance for postures ``q (N, 6)`` (``poses``: their
+        :meth:`body_poses` (N, B, 4, 4), when known).
 
         Returns ``(obstacle (N, P_o), self (N, P_s))`` [m]; the true distance of a
         pair is never below its bound.
@@ -138,7 +162,7 @@ class CollisionScene:
         if not self.bodies:                                              # nothing moves that has geometry
             n = len(np.asarray(q).reshape(-1, self.robot.n))
             return np.zeros((n, 0)), np.zeros((n, 0))
-        P = self.body_poses(q)                                           # (N, B, 4, 4)
+        P = self.body_poses(q) if poses is None else poses              # (N, B, 4, 4)
         N, B = P.shape[:2]
         Po = P[:, self._owner]                                           # (N, K, 4, 4)
         C = np.einsum("nkab,kb->nka", Po[..., :3, :3], self._loc) + Po[..., :3, 3]
@@ -244,61 +268,34 @@ class CollisionScene:
                     hull = self.objects(poses, "hull")
                 if passes(self.pair_distance(i, j, static, poses, hull, "hull") - HULL_SLACK):
                     continue
+                if static and not passes(self.vertex_distance(i, j, poses, self.clearance)):
+                    return False                        # a vertex of the mesh is too close: so is the mesh
                 if exact is None:
                     exact = self.objects(poses, "exact")
                 if not passes(self.pair_distance(i, j, static, poses, exact)):
                     return False
         return True
 
+    def vertex_distance(self, i: int, j: int, poses, below: float = 0.0) -> float:
+        """An upper bound [m] on the distance of mesh body ``i`` at ``poses`` to static box ``j``: its
+        vertices' least distance to the box (or the first found below ``below``); inf when the pair is
+        not a mesh and a box.  A value under the clearance proves the pair fails without the
+        exact meshes (FCL's mesh distance is slowest when the mesh reaches into the box)."""
+        a, s = self.bodies[i], self.static[j]
+        if a.vertices is None or s.box_half is None:
+            return np.inf
+        from stiffpose.collision.boxes import points_box
+        return float(points_box(a.vertices, np.ascontiguousarray(poses[i], float), s.T_local, s.box_half, below))
+
     def pair_bound(self, poses, k: int, static: bool, threshold: float) -> float:
         """A lower bound [m] on the distance of obstacle pair ``k`` (``static``) or self pair ``k`` with the
         bodies at ``poses (B, 4, 4)``: the convex hulls' distance when it reaches ``threshold``, else the
-        exact meshes' distance (0 for contact)."""
-        i, j = (self.obstacle_pairs if static else self.self_pairs)[k]
-        for kind in ("hull", "exact"):
-            d = self.pair_distance(i, j, static, poses, self.objects(poses, kind), kind)
-            if kind == "hull" and d - HULL_SLACK >= threshold and d > 0:
-                return d - HULL_SLACK
-        return d
+        exact meshes' distance (0 for contact) (:func:`stiffpose.collision.clearance.pair_bound`)."""
+        from stiffpose.collision.clearance import pair_bound
+        return pair_bound(self, poses, k, static, threshold)
 
     def report(self, q) -> ClearanceReport:
-        """Exact clearance and self-distance of posture ``q (6,)``.
-
-        The minimum over pairs of the exact-mesh distances: pairs are visited in
-        order of their sphere bound, skipped when their hull distance (a lower
-        bound too) exceeds the smallest exact distance found, and the search stops
-        when the next sphere bound does — the result is the same as computing every
-        pair on the meshes.
-
-        >>> import stiffpose as sp
-        >>> cell = sp.load_scenario(sp.robot.data_root() / "scenarios/cells/m10ia_drilling_cell.toml")
-        >>> rep = cell.collision().report(np.zeros(6))
-        >>> rep.ok, rep.closest, round(rep.clearance, 3)
-        (True, ('link_1', 'floor'), 0.278)
-        """
-        poses = self.body_poses(q)
-        hull = self.objects(poses, "hull")
-        ex = self.objects(poses, "exact")
-        lo, ls = self.lower_bounds(np.asarray(q, float)[None])
-
-        def minimum(pairs, static):
-            if not pairs:
-                return np.inf, ("", "")
-            sph = (lo if static else ls)[0]                  # sphere bounds: the visiting order
-            best, who = np.inf, ("", "")
-            for k in np.argsort(sph, kind="stable"):
-                if sph[k] > best:
-                    break
-                i, j = pairs[k]
-                if self.pair_distance(i, j, static, poses, hull, "hull") - HULL_SLACK > best:
-                    continue
-                d = self.pair_distance(i, j, static, poses, ex)
-                if d < best:
-                    best = d
-                    who = (self.bodies[i].name, self.static[j].name if static else self.bodies[j].name)
-            return best, who
-
-        best, pair = minimum(self.obstacle_pairs, True)
-        sbest, spair = minimum(self.self_pairs, False)
-        return ClearanceReport(float(best), pair, float(sbest), spair,
-                               bool(best >= self.clearance and best > 0.0 and sbest > 0.0))
+        """Exact clearance and self-distance of posture ``q (6,)``
+        (:func:`stiffpose.collision.clearance.report`, with an example)."""
+        from stiffpose.collision.clearance import report
+        return report(self, q)

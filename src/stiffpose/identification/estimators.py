@@ -159,20 +159,21 @@ def identify(meas: Measurements, robot, method: str = "bounded", prior=None,
     Bt = (B * w[:, None]) * xp[None, :]
     ct = c * w
     trans = np.tile(np.arange(meas.rows) < 3, meas.m)
-    notes: list[str] = []
+    data_notes: list[str] = []          # what the data cannot tell, whatever the method
 
     # what the data can tell: rank, null space, residual degrees of freedom
     rank, leak = excitation(Bt)
     seen = leak <= NULL_LEAK
     dof = N - rank
     if rank < n:
-        notes.append(f"rank {rank} of {n}: {N} equations"
+        data_notes.append(f"rank {rank} of {n}: {N} equations"
                      + (f" for {n} unknowns" if N < n else "") + "; the data do not separate "
                      + ", ".join(robot.joint_names[j] for j in np.flatnonzero(~seen)))
     if not known and dof <= 0:
-        notes.append("no residual degrees of freedom to estimate the noise (give sigma columns or more "
+        data_notes.append("no residual degrees of freedom to estimate the noise (give sigma columns or more "
                      "measurements): every interval is unbounded")
     free = np.flatnonzero(seen)
+    notes = list(data_notes)
 
     def s2_of(z):
         if known:
@@ -259,4 +260,5 @@ def identify(meas: Measurements, robot, method: str = "bounded", prior=None,
     cov = zcov * np.outer(xp, xp)
     cov.setflags(write=False)
     return IdentificationResult(k, ci, identifiable, cond, res_rms, res_m, method, solver, status,
-                                lam_used, tuple(notes), rank=rank, covariance=cov, robot=robot)
+                                lam_used, tuple(notes), rank=rank, covariance=cov, robot=robot,
+                                data_notes=tuple(data_notes))

@@ -26,7 +26,9 @@ class IdentificationResult:
     intervals (delta method: Var(k_j) ≈ k_j⁴ Var(x_j)); joints held at the prior (bounded, ridge) have
     0 there (no data speak about them), joints the data cannot see inf; robot : the model identified
     (for :func:`~stiffpose.identification.uncertainty.deflection_interval`); link_scale : the factor
-    estimated on the robot's link compliances (``links="scale"``), else None.
+    estimated on the robot's link compliances (``links="scale"``), else None; data_notes : the notes
+    about the data rather than the method (rank, residual degrees of freedom) — every method on the
+    same data gives the same ones; they are in ``notes`` too.
 
     A joint the data cannot see (its unit vector has a share of the null
     space of B̃, e.g. J6 when every force passes through the J6 axis and no
@@ -50,6 +52,7 @@ class IdentificationResult:
     covariance: np.ndarray | None = None
     robot: object = None
     link_scale: float | None = None
+    data_notes: tuple = field(default=())
 
     def to_robot(self, robot=None, source: str | None = None, prior_sd: float | None = None):
         """The robot with this estimate as its stiffness and ``covariance`` as its

@@ -4,21 +4,28 @@ a compass search from the best, a floor map; every batch through a ``concurrent.
 from __future__ import annotations
 
 import os
+import time
 import warnings
 from concurrent.futures import Executor
 
 import numpy as np
 
 from stiffpose.errors import InputError
-from stiffpose.planning.placement import PlacementProblem, PlacementResult, evaluate_placement
+from stiffpose.planning.placement import PlacementProblem, PlacementResult, evaluate_placement, placement_objective
 from stiffpose.pools import process_pool
 from stiffpose.status import Status
+
+
+#: without an executor or a worker count, the search runs in this process and starts a process pool
+#: only when the work still ahead is estimated above this many seconds of one core — a pool's workers
+#: need ~2 s to start (imports, the cell's meshes), more than a small search takes
+POOL_AFTER_S = 4.0
 
 
 def work(item):
     """Executor work item: ``(problem, pose)`` → ``(full pose (6,), objective, reason)`` (picklable)."""
     problem, pose = item
-    obj, _, why = evaluate_placement(problem, pose, diagnose=False)
+    obj, why = placement_objective(problem, pose)
     return problem.full(pose), obj, why
 
 
@@ -59,9 +66,11 @@ def place_worktable(problem: PlacementProblem, executor: Executor | None = None,
     ----------
     problem : PlacementProblem, or the problem file's :class:`~stiffpose.problems.placement.PlacementJob`
     executor : concurrent.futures.Executor, optional
-        Where candidates are evaluated. Default: a local process pool with
-        ``workers`` processes (all cores). A Dask ``Client.get_executor()`` or
-        a Ray executor works unchanged.
+        Where candidates are evaluated. A Dask ``Client.get_executor()`` or a
+        Ray executor works unchanged.
+    workers : processes of a local pool (1: none, all in this process). Default: this process
+        first, and a pool on every core once the first batch shows the rest of the search would
+        take more than :data:`POOL_AFTER_S` seconds of one core. The answer is the same either way.
     progress : show a progress bar.
     seed : scrambling seed of the Sobol sequence (the search is deterministic for a seed).
 
@@ -76,8 +85,9 @@ def place_worktable(problem: PlacementProblem, executor: Executor | None = None,
     problem = getattr(problem, "spec", problem)          # a loaded problem file (problems.placement)
     if workers is not None and (not isinstance(workers, int) or workers < 1):
         raise InputError(f"workers: expected a positive integer, got {workers!r}")
-    own = executor is None and (workers is None or workers > 1)
-    ex = process_pool(workers or os.cpu_count() or 1) if own else executor
+    auto = executor is None and workers is None and (os.cpu_count() or 1) > 1
+    own = executor is None and workers is not None and workers > 1
+    ex = process_pool(workers) if own else executor
     lo, hi = problem.bounds()
     span = hi - lo
     dims = int((span > 0).sum())
@@ -98,7 +108,10 @@ def place_worktable(problem: PlacementProblem, executor: Executor | None = None,
         cand = np.tile(lo, (problem.samples, 1))
         cand[:, active] = lo[active] + pts[:, :len(active)] * span[active]
         naive = naive_pose(problem)
+        t0 = time.perf_counter()
         evals = evaluate_many(problem, np.vstack([naive[None], cand]), ex, tick)
+        if auto and (time.perf_counter() - t0) / len(evals) * (n_total - len(evals)) > POOL_AFTER_S:
+            ex, own = process_pool(os.cpu_count() or 1), True
         hist = [(p, o) for p, o, _ in evals]
         naive_obj = evals[0][1]
         # compass search from the best distinct starts

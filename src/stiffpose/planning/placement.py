@@ -31,7 +31,10 @@ from stiffpose.status import Status
 from stiffpose.errors import InputError
 from stiffpose.frames import rot_x, rot_y, rot_z, transform
 from stiffpose.scenario import Geometry, Scenario
+from stiffpose.analysis.objectives import on_axis_tool
+from stiffpose.analysis.singularity import within_margins
 from stiffpose.planning.posture import Hole, plan_posture
+from stiffpose.planning.search import GAMMA_STEP, Search, gamma_order, hole_objectives
 
 
 #: the placement variables, in the order of a full pose vector
@@ -215,6 +218,51 @@ def evaluate_placement(problem: PlacementProblem, pose, baselines: bool = False,
             return np.inf, res, f"hole {h.name!r}: {r.reason}"
     vals = np.array([r.objective for r in res])
     return float(vals.max() if problem.objective == "max" else vals.mean()), res, ""
+
+
+def placement_objective(problem: PlacementProblem, pose) -> tuple[float, str]:
+    """The search's view of one table pose: ``(objective [m] or inf, reason)``, the same decision and
+    value as :func:`evaluate_placement` with ``diagnose=False`` — every hole's posture decided exactly
+    (limits, margins, exact meshes) — computed faster: with the TCP on J6's axis all holes are
+    sampled in one pass (:meth:`~stiffpose.planning.search.Search.fixed_axis`), the sampled γ = 0
+    posture is checked first, and no per-hole result is assembled.
+
+    >>> import stiffpose as sp
+    >>> p = sp.load_problem(sp.data_root() / "problems/worktable_placement.toml").spec
+    >>> obj, why = placement_objective(p, [0.8, 0.0, 0.0])
+    >>> round(obj * 1e6, 2), why
+    (54.73, '')
+    >>> placement_objective(p, [0.3, 0.0, 0.0])
+    (inf, 'the table overlaps the robot base')
+    """
+    pose = problem.full(pose)
+    holes = problem.world_holes(pose)
+    robot = problem.scenario.robot
+    if not on_axis_tool(robot) or any(h.axis is None for h in holes):
+        obj, _, why = evaluate_placement(problem, pose, diagnose=False)
+        return obj, why
+    why = _overlap_reason(problem, pose)
+    if why:
+        return np.inf, why
+    scene = problem.scenario.with_obstacles(problem.obstacles(pose))
+    fine, first = gamma_order(GAMMA_STEP), np.zeros(1, int)
+    qs = []
+    for h, sr in zip(holes, Search.fixed_axis(scene, holes, problem.posture_objective)):
+        hit = sr.first_free(first, fine)
+        if hit is None:
+            return np.inf, f"hole {h.name!r}: no feasible posture (not diagnosed)"
+        qs.append(hit[3])
+    Q = np.array(qs)
+    T = robot.fk(Q)
+    d = T[:, :3, 2]
+    axes = np.stack([h.axis for h in holes])
+    pts = np.stack([h.point for h in holes])
+    if (np.linalg.norm(T[:, :3, 3] - pts, axis=1).max() > 1e-9 or (np.sum(d * axes, axis=1) < 1 - 1e-12).any()
+            or not robot.within_limits(Q).all() or not within_margins(robot, Q, scene.singularity).all()):
+        obj, _, why = evaluate_placement(problem, pose, diagnose=False)    # pragma: no cover - the full checks
+        return obj, why
+    vals = hole_objectives(robot, Q, d, np.arange(len(holes)), holes, problem.posture_objective)
+    return float(vals.max() if problem.objective == "max" else vals.mean()), ""
 
 
 # the search lives in planning/place.py; its names stay importable from here

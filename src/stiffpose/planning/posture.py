@@ -131,25 +131,13 @@ def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0
     gam0 = np.zeros(1) if on_axis else gamma_order(gamma_step_deg)
     sr = Search(scene, hole, dirs, gam0, objective)
     fine = gamma_order(gamma_step_deg)
-    coarse = gamma_order(20.0)
 
     def best_free(d_sel, gam_filter=None):
         """Best collision-free candidate over directions ``d_sel``; (obj, d, s, q, γ) or None."""
         D, G, S = sr.obj.shape
         o = sr.obj[d_sel]
-        if on_axis:
-            # one objective per (direction, branch); γ searched for clearance only
-            flat = o[:, 0, :]
-            order = objective_order(flat, sr.q[d_sel][:, 0])
-            for idx in order:
-                di, s = np.unravel_index(idx, flat.shape)
-                if not np.isfinite(flat[di, s]):
-                    break
-                gl = fine if gam_filter is None else gam_filter
-                hit = sr.free(int(d_sel[di]), int(s), gl)
-                if hit is not None:
-                    return float(flat[di, s]), int(d_sel[di]), int(s), hit[0], hit[1]
-            return None
+        if on_axis:                 # one objective per (direction, branch); γ searched for clearance only
+            return sr.first_free(d_sel, fine if gam_filter is None else gam_filter)
         # off-axis TCP: the objective depends on γ; candidates in objective order
         gmask = np.ones(G, bool) if gam_filter is None else np.isin(np.round(sr.gam0, 9), np.round(gam_filter, 9))
         oo = np.where(gmask[None, :, None], o, np.inf)
@@ -181,7 +169,7 @@ def plan_posture(scene, hole: Hole, objective: str = "norm", tilt_deg: float = 0
     ref = np.array([0])      # the exact axis (or straight down) is direction 0
     if baselines:
         base_fixed = best_free(ref, np.zeros(1))
-        base_coarse = best_free(ref, coarse)
+        base_coarse = best_free(ref, gamma_order(20.0))
         baselines = {"fixed_gamma": None if base_fixed is None else base_fixed[0],
                      "coarse_20deg": None if base_coarse is None else base_coarse[0]}
     else:

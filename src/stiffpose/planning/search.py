@@ -41,63 +41,127 @@ def tilt_cone(n: np.ndarray, tilt: float, rings: int = 3, per_ring: int = 12) ->
 
 
 # --------------------------------------------------------------------------- the planner
-class Search:
-    """Shared state of one hole's search: candidates, memoised collision answers."""
+def sample(scene, points, dirs, gam0, objective, holes) -> list[tuple]:
+    """The sampled candidates of several holes in one pass: every direction ``dirs (H, D, 3)`` of
+    hole h at ``points (H, 3)``, every γ of ``gam0 (G,)`` and every IK branch slot.
 
-    def __init__(self, scene, hole, dirs, gam0, objective):
+    Returns one ``(R0 (D, 3, 3), q (D, G, S, n), valid, branch, blocked (D,), feas, obj)`` per hole: the
+    tool frames R(α, β, 0) of its directions, the in-limit IK solution of each slot, its OPW branch, the obstacle blocking each direction's tool axis
+    (−1: none; :func:`~stiffpose.collision.core.blocked_directions`), feasible (valid, unblocked,
+    within the singularity margins) and the objective [m] (inf where not feasible) under
+    ``holes[h]``'s load.
+    """
+    robot, cs = scene.robot, scene.collision()
+    H, D = dirs.shape[:2]
+    G = len(gam0)
+    R0 = tool_frames(dirs.reshape(-1, 3)).reshape(H, D, 3, 3)
+    R = R0[:, :, None] @ rot_z(gam0)[None, None]                                            # (H, D, G, 3, 3)
+    T = transform(R, np.broadcast_to(np.asarray(points, float)[:, None, None], R.shape[:-2] + (3,)))
+    q, valid, br = robot.ik_candidates(T.reshape(-1, 4, 4))
+    S = valid.shape[-1]
+    q, valid = q.reshape(H, D, G, S, -1), valid.reshape(H, D, G, S)
+    br = np.asarray(br).reshape(H, D, G, S)
+    blocked = blocked_directions(cs, np.repeat(np.asarray(points, float), D, axis=0),
+                                 dirs.reshape(-1, 3)).reshape(H, D)
+    feas = valid & (blocked < 0)[:, :, None, None]
+    if feas.any():
+        feas[feas] = within_margins(robot, q[feas], scene.singularity)
+    obj = np.full((H, D, G, S), np.inf)
+    if feas.any():
+        d_all = np.broadcast_to(dirs[:, :, None, None, :], (H, D, G, S, 3))[feas]
+        owner = np.broadcast_to(np.arange(H)[:, None, None, None], feas.shape)[feas]
+        obj[feas] = hole_objectives(robot, q[feas], d_all, owner, holes, objective)
+    return [(R0[h], q[h], valid[h], br[h], blocked[h], feas[h], obj[h]) for h in range(H)]
+
+
+def hole_objectives(robot, q, d, owner, holes, objective: str) -> np.ndarray:
+    """Objective [m] of postures ``q (N, n)`` with tool axes ``d (N, 3)``, posture k under the load
+    of ``holes[owner[k]]`` (:func:`predicted_objective`: one call for all holes without a load set,
+    one per hole with one)."""
+    if len(holes) == 1:
+        return predicted_objective(robot, q, d, holes[0].wrench(d), objective, holes[0])[0]
+    out = np.empty(len(q))
+    own = [h for h in np.unique(owner) if holes[h].load_set is not None]
+    plain = ~np.isin(owner, own)
+    if plain.any():
+        w = np.empty((len(q), 6))
+        for h in np.unique(owner[plain]):
+            k = owner == h
+            w[k] = holes[h].wrench(d[k])
+        out[plain] = predicted_objective(robot, q[plain], d[plain], w[plain], objective)[0]
+    for h in own:
+        k = owner == h
+        out[k] = predicted_objective(robot, q[k], d[k], holes[h].wrench(d[k]), objective, holes[h])[0]
+    return out
+
+
+class Search:
+    """Shared state of one hole's search: candidates, memoised collision answers.  ``sampled``: this
+    hole's entry of :func:`sample` when several holes were sampled at once (else it is sampled here)."""
+
+    def __init__(self, scene, hole, dirs, gam0, objective, sampled=None):
         self.scene, self.hole, self.objective = scene, hole, objective
         self.robot = scene.robot
         self.dirs = dirs
-        self.R0 = tool_frames(dirs)
         self.gam0 = gam0
         self.cs = scene.collision()
         self.on_axis = on_axis_tool(self.robot)
-        R = self.R0[:, None] @ rot_z(gam0)[None]                            # (D, G, 3, 3)
-        T = transform(R, np.broadcast_to(hole.point, R.shape[:-2] + (3,)))
-        q, valid, br = self.robot.ik_candidates(T.reshape(-1, 4, 4))
-        D, G, S = len(dirs), len(gam0), valid.shape[-1]
-        self.S = S
-        self.q = q.reshape(D, G, S, -1)
-        self.valid = valid.reshape(D, G, S)
-        self.branch = np.asarray(br).reshape(D, G, S)
-        # directions whose tool axis runs through an obstacle fail in every branch and γ (collision.core)
-        self.blocked = blocked_directions(self.cs, hole.point, dirs)
-        feas = self.valid & (self.blocked < 0)[:, None, None]
-        if feas.any():
-            feas[feas] = within_margins(self.robot, self.q[feas], scene.singularity)
-        self.feas = feas
-        self.obj = np.full((D, G, S), np.inf)
-        if feas.any():
-            d_all = np.broadcast_to(dirs[:, None, None, :], (D, G, S, 3))[feas]
-            self.obj[feas] = predicted_objective(self.robot, self.q[feas], d_all, self.hole.wrench(d_all),
-                                                 objective, self.hole)[0]
+        if sampled is None:
+            sampled = sample(scene, np.asarray(hole.point, float)[None], dirs[None], gam0, objective, [hole])[0]
+        self.R0, self.q, self.valid, self.branch, self.blocked, self.feas, self.obj = sampled
+        self.S = self.valid.shape[-1]
         self._memo: dict = {}
+        self._lb_cache: dict = {}            # (d, s) → (sphere bounds, body poses) of the sampled posture
+        self._lb_queue = None
+
+    @classmethod
+    def fixed_axis(cls, scene, holes, objective) -> list["Search"]:
+        """One search per hole along its own axis (no tilt; every hole has an axis), all sampled in
+        one pass (:func:`sample`) — γ sampled at 0 only, so for a TCP on J6's axis."""
+        dirs = np.stack([h.axis for h in holes])[:, None]
+        gam0 = np.zeros(1)
+        pts = np.stack([h.point for h in holes])
+        out = [cls(scene, h, dirs[k], gam0, objective, s)
+               for k, (h, s) in enumerate(zip(holes, sample(scene, pts, dirs, gam0, objective, holes)))]
+        # the sphere bounds of every feasible candidate of every hole, in one call
+        idx = [(k, int(s)) for k, sr in enumerate(out) for s in np.flatnonzero(sr.feas[0, 0])]
+        if idx:
+            cs = scene.collision()
+            Q = np.array([out[k].q[0, 0, s] for k, s in idx])
+            P = cs.body_poses(Q)
+            lo, ls = cs.lower_bounds(Q, poses=P)
+            for m, (k, s) in enumerate(idx):
+                out[k]._lb_cache[(0, s)] = ((lo[m], ls[m]), P[m])
+        return out
 
     def _arm_bounds(self, d: int, s: int):
-        """Sphere bounds of the sampled posture (d, γ0, s); computed in batches of the next
-        candidates in objective order, so a search that stops early pays for few."""
-        if not hasattr(self, "_lb_cache"):
-            idx = np.argwhere(self.feas[:, 0, :])
-            o = self.obj[idx[:, 0], 0, idx[:, 1]]
-            self._lb_queue = [tuple(map(int, idx[k])) for k in np.argsort(o, kind="stable")]
-            self._lb_cache = {}
+        """Sphere bounds and body poses of the sampled posture (d, γ0, s): ``((obstacle, self), poses)``;
+        computed in batches of the next candidates in objective order, so a search that stops early
+        pays for few."""
         if (d, s) not in self._lb_cache:
+            if self._lb_queue is None:
+                idx = np.argwhere(self.feas[:, 0, :])
+                o = self.obj[idx[:, 0], 0, idx[:, 1]]
+                self._lb_queue = [tuple(map(int, idx[k])) for k in np.argsort(o, kind="stable")]
             batch = [(d, s)] + [g for g in self._lb_queue if g not in self._lb_cache and g != (d, s)][:63]
             qs = np.array([self.q[a, 0, b] for a, b in batch])
-            lo, ls = self.cs.lower_bounds(qs)
+            P = self.cs.body_poses(qs)
+            lo, ls = self.cs.lower_bounds(qs, poses=P)
             for k, g in enumerate(batch):
-                self._lb_cache[g] = (lo[k], ls[k])
+                self._lb_cache[g] = ((lo[k], ls[k]), P[k])
         return self._lb_cache[(d, s)]
 
     def _T(self, d: int, gamma: float) -> np.ndarray:
         """The tool frame of direction ``d`` turned by ``gamma`` [rad] about its axis, at the hole."""
         return transform(self.R0[d] @ rot_z(gamma), self.hole.point)
 
-    def _arm_clear(self, d: int, q, lb, gamma: float) -> bool:
+    def _arm_clear(self, d: int, q, lb, gamma: float, poses=None) -> bool:
         """The arm (link_1 … link_5) of posture ``q`` at direction ``d``, turn ``gamma``, is clear — its
         pairs (sphere bounds ``lb``) and the tool's axis core against it (collision.core); with the
-        TCP on J6's axis this holds for every γ of the (direction, branch)."""
-        return self.cs.feasible(q, lb, part="arm") and core_hits_arm(self.cs, q, self._T(d, gamma)) is None
+        TCP on J6's axis this holds for every γ of the (direction, branch).  ``poses``: q's body poses."""
+        poses = self.cs.body_poses(q) if poses is None else poses
+        return (self.cs.feasible(q, lb, part="arm", poses=poses)
+                and core_hits_arm(self.cs, q, self._T(d, gamma), poses) is None)
 
     def postures(self, d: int, s: int, gammas: np.ndarray):
         """In-limit, margin-feasible postures of branch slot ``s`` at direction ``d`` for γ values."""
@@ -108,6 +172,20 @@ class Search:
         if ok.any():
             ok[ok] = within_margins(self.robot, q[ok], self.scene.singularity)
         return q, ok
+
+    def first_free(self, d_sel: np.ndarray, gammas: np.ndarray):
+        """Best collision-free candidate over directions ``d_sel`` with the TCP on J6's axis (one
+        objective per direction and branch, γ over ``gammas`` for clearance only), candidates in
+        :func:`objective_order`: ``(objective, d, s, q, γ)`` or None."""
+        flat = self.obj[d_sel][:, 0, :]
+        for idx in objective_order(flat, self.q[d_sel][:, 0]):
+            di, s = np.unravel_index(idx, flat.shape)
+            if not np.isfinite(flat[di, s]):
+                break
+            hit = self.free(int(d_sel[di]), int(s), gammas)
+            if hit is not None:
+                return float(flat[di, s]), int(d_sel[di]), int(s), hit[0], hit[1]
+        return None
 
     def free(self, d: int, s: int, gammas: np.ndarray):
         """First collision-free posture over ``gammas`` (in the given order), or None.
@@ -124,7 +202,8 @@ class Search:
             # the arm (link_1 … link_5) is the same for every γ: one check of the sampled
             # γ = 0 posture decides the group (its sphere bounds come from one batched call);
             # so does the tool's axis core against the arm (collision.core)
-            self._memo[arm_key] = self._arm_clear(d, self.q[d, 0, s], self._arm_bounds(d, s), 0.0)
+            lb, poses = self._arm_bounds(d, s)
+            self._memo[arm_key] = self._arm_clear(d, self.q[d, 0, s], lb, 0.0, poses)
             if not self._memo[arm_key]:
                 return None
         seen = self._memo.setdefault((d, s), {})        # γ (rounded) → posture or None, this (d, s)
@@ -137,6 +216,16 @@ class Search:
                 continue
             todo.append(g)
         todo = np.asarray(todo, float)
+        if split and len(todo) and todo[0] == self.gam0[0] and self.feas[d, 0, s] and self._memo.get(arm_key):
+            # the sampled posture is this γ's own (same frame, same IK): its sphere bounds are known
+            # and its arm is clear, only the wrist is left to check
+            key = round(float(todo[0]), 9)
+            q0 = self.q[d, 0, s].copy()
+            lb, poses = self._arm_bounds(d, s)
+            seen[key] = (q0, float(todo[0])) if self.cs.feasible(q0, lb, part="wrist", poses=poses) else None
+            if seen[key] is not None:
+                return seen[key]
+            todo = todo[1:]
         a, size = 0, 1                       # the first γ alone (it usually clears), then chunks
         while a < len(todo):
             gg = todo[a:a + size]
@@ -199,14 +288,15 @@ def objective_order(obj: np.ndarray, q: np.ndarray) -> np.ndarray:
 
 
 def gamma_order(step_deg: float, allowed=None) -> np.ndarray:
-    """γ values at ``step_deg``, ordered by |γ| (0, +s, −s, +2s, …)."""
+    """γ values at ``step_deg``, ordered by |γ| (0, +s, −s, +2s, …), within (−180°, 180°] [rad].
+
+    >>> np.rad2deg(gamma_order(90.0)).tolist()
+    [0.0, 90.0, -90.0, 180.0]
+    """
     n = int(round(180.0 / step_deg))
     k = np.arange(1, n + 1)
     vals = np.concatenate([[0.0], np.ravel(np.stack([k, -k], 1))]) * step_deg
-    vals = vals[(vals > -180.0 - 1e-9) & (vals <= 180.0 + 1e-9)]
-    vals = vals[~np.isclose(vals, -180.0)]
+    vals = vals[(vals > -180.0 + 1e-9) & (vals <= 180.0 + 1e-9)]
     if allowed is not None:
         vals = vals[np.isclose(np.mod(vals, allowed), 0) | np.isclose(np.mod(vals, allowed), allowed)]
     return np.deg2rad(vals)
-
-

@@ -44,14 +44,12 @@ def results_table(results, robot, title) -> Table:
 def missing(results, robot) -> list[str]:
     """What the data cannot tell, in words (empty when every joint is identified).
 
-    One line per distinct note of the estimators (rank, noise degrees of
-    freedom), then which joints no method identifies and what would excite them.
+    One line per distinct note about the data (``IdentificationResult.data_notes``: rank, noise
+    degrees of freedom), then which joints no method identifies and what would excite them.
     """
     lines = []
     for r in results:
-        for t in r.notes:
-            if (t.startswith("rank") or t.startswith("no residual")) and t not in lines:
-                lines.append(t)
+        lines += [t for t in r.data_notes if t not in lines]
     none = np.ones(robot.n, bool)
     for r in results:
         none &= ~r.identifiable
