@@ -16,7 +16,7 @@ from stiffpose.frames import rot_z, transform
 from stiffpose.job.ladder import shortest_path
 from stiffpose.job.order import budget, tsp_order
 from stiffpose.job.timing import MotionLimits, move_times
-from stiffpose.planning.search import tool_frames
+from stiffpose.planning.candidates import tool_frames
 
 #: relative slack on "within the tolerance of the optimum": the refined optimum sits on its hole to
 #: the verifier's 1e-9 m, the candidates are exact IK solutions, so postures equivalent to the optimum

@@ -9,7 +9,7 @@ import numpy as np
 
 from stiffpose.analysis.singularity import joint_margins, within_margins
 from stiffpose.frames import rot_z, transform
-from stiffpose.planning.search import tool_frames
+from stiffpose.planning.candidates import tool_frames
 
 
 def _reach(robot) -> float:

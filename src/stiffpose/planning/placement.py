@@ -34,7 +34,8 @@ from stiffpose.scenario import Geometry, Scenario
 from stiffpose.analysis.objectives import on_axis_tool
 from stiffpose.analysis.singularity import within_margins
 from stiffpose.planning.posture import Hole, plan_posture
-from stiffpose.planning.search import GAMMA_STEP, Search, gamma_order, hole_objectives
+from stiffpose.planning.candidates import hole_objectives
+from stiffpose.planning.search import GAMMA_STEP, Search, gamma_order
 
 
 #: the placement variables, in the order of a full pose vector

@@ -1,14 +1,16 @@
-"""The sampled search behind the posture planner: tool frames of the candidate directions, the tilt
-cone, the vectorised (direction, branch, γ) search with its collision filter, and the refinement seeds."""
+"""The sampled search behind the posture planner: the tilt cone, the (direction, branch, γ) search
+over the sampled candidates (planning/candidates.py) with its collision filter, and the refinement
+seeds."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from stiffpose.analysis.objectives import on_axis_tool, predicted_objective
+from stiffpose.analysis.objectives import on_axis_tool
 from stiffpose.analysis.singularity import within_margins
-from stiffpose.collision.core import blocked_directions, core_hits_arm
-from stiffpose.frames import abg_to_matrix, rot_z, transform
+from stiffpose.collision.core import core_hits_arm
+from stiffpose.frames import rot_z, transform
+from stiffpose.planning.candidates import sample, tool_frames  # noqa: F401 (tool_frames: re-exported)
 
 #: γ search step for clearance [deg]
 GAMMA_STEP = 2.5
@@ -18,16 +20,7 @@ LB_CHUNK = 16
 REFINE_STARTS = 8
 
 
-
 # --------------------------------------------------------------------------- directions
-def tool_frames(dirs: np.ndarray) -> np.ndarray:
-    """R(α, β, 0) for each tool direction ``(D, 3)`` (α = 0 when vertical)."""
-    beta = np.arcsin(np.clip(dirs[:, 2], -1.0, 1.0))
-    horiz = np.hypot(dirs[:, 0], dirs[:, 1])
-    alpha = np.where(horiz < 1e-12, 0.0, np.arctan2(dirs[:, 1], dirs[:, 0]))
-    return abg_to_matrix(alpha, beta, 0.0)
-
-
 def tilt_cone(n: np.ndarray, tilt: float, rings: int = 3, per_ring: int = 12) -> np.ndarray:
     """The axis plus rings of directions at up to ``tilt`` [rad] from it."""
     R = tool_frames(n[None])[0]
@@ -41,60 +34,6 @@ def tilt_cone(n: np.ndarray, tilt: float, rings: int = 3, per_ring: int = 12) ->
 
 
 # --------------------------------------------------------------------------- the planner
-def sample(scene, points, dirs, gam0, objective, holes) -> list[tuple]:
-    """The sampled candidates of several holes in one pass: every direction ``dirs (H, D, 3)`` of
-    hole h at ``points (H, 3)``, every γ of ``gam0 (G,)`` and every IK branch slot.
-
-    Returns one ``(R0 (D, 3, 3), q (D, G, S, n), valid, branch, blocked (D,), feas, obj)`` per hole: the
-    tool frames R(α, β, 0) of its directions, the in-limit IK solution of each slot, its OPW branch, the obstacle blocking each direction's tool axis
-    (−1: none; :func:`~stiffpose.collision.core.blocked_directions`), feasible (valid, unblocked,
-    within the singularity margins) and the objective [m] (inf where not feasible) under
-    ``holes[h]``'s load.
-    """
-    robot, cs = scene.robot, scene.collision()
-    H, D = dirs.shape[:2]
-    G = len(gam0)
-    R0 = tool_frames(dirs.reshape(-1, 3)).reshape(H, D, 3, 3)
-    R = R0[:, :, None] @ rot_z(gam0)[None, None]                                            # (H, D, G, 3, 3)
-    T = transform(R, np.broadcast_to(np.asarray(points, float)[:, None, None], R.shape[:-2] + (3,)))
-    q, valid, br = robot.ik_candidates(T.reshape(-1, 4, 4))
-    S = valid.shape[-1]
-    q, valid = q.reshape(H, D, G, S, -1), valid.reshape(H, D, G, S)
-    br = np.asarray(br).reshape(H, D, G, S)
-    blocked = blocked_directions(cs, np.repeat(np.asarray(points, float), D, axis=0),
-                                 dirs.reshape(-1, 3)).reshape(H, D)
-    feas = valid & (blocked < 0)[:, :, None, None]
-    if feas.any():
-        feas[feas] = within_margins(robot, q[feas], scene.singularity)
-    obj = np.full((H, D, G, S), np.inf)
-    if feas.any():
-        d_all = np.broadcast_to(dirs[:, :, None, None, :], (H, D, G, S, 3))[feas]
-        owner = np.broadcast_to(np.arange(H)[:, None, None, None], feas.shape)[feas]
-        obj[feas] = hole_objectives(robot, q[feas], d_all, owner, holes, objective)
-    return [(R0[h], q[h], valid[h], br[h], blocked[h], feas[h], obj[h]) for h in range(H)]
-
-
-def hole_objectives(robot, q, d, owner, holes, objective: str) -> np.ndarray:
-    """Objective [m] of postures ``q (N, n)`` with tool axes ``d (N, 3)``, posture k under the load
-    of ``holes[owner[k]]`` (:func:`predicted_objective`: one call for all holes without a load set,
-    one per hole with one)."""
-    if len(holes) == 1:
-        return predicted_objective(robot, q, d, holes[0].wrench(d), objective, holes[0])[0]
-    out = np.empty(len(q))
-    own = [h for h in np.unique(owner) if holes[h].load_set is not None]
-    plain = ~np.isin(owner, own)
-    if plain.any():
-        w = np.empty((len(q), 6))
-        for h in np.unique(owner[plain]):
-            k = owner == h
-            w[k] = holes[h].wrench(d[k])
-        out[plain] = predicted_objective(robot, q[plain], d[plain], w[plain], objective)[0]
-    for h in own:
-        k = owner == h
-        out[k] = predicted_objective(robot, q[k], d[k], holes[h].wrench(d[k]), objective, holes[h])[0]
-    return out
-
-
 class Search:
     """Shared state of one hole's search: candidates, memoised collision answers.  ``sampled``: this
     hole's entry of :func:`sample` when several holes were sampled at once (else it is sampled here)."""
