@@ -71,7 +71,7 @@ def main():
     for path in (PROBLEM, FIXTURE):
         with tempfile.TemporaryDirectory() as out:
             t = time.perf_counter()
-            subprocess.run([sys.executable, "-m", "stiffpose", "solve", str(path), "--out", out],
+            subprocess.run([sys.executable, "-m", "stiffpose.cli", "solve", str(path), "--out", out],
                            check=True, capture_output=True)
             print(f"  CLI `stiffpose solve {path.relative_to(data_root())}` wall, fresh process: "
                   f"{time.perf_counter() - t:.2f} s")

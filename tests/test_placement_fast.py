@@ -161,3 +161,29 @@ def test_a_scene_with_more_obstacles_shares_the_robot_and_answers_like_a_fresh_o
         np.testing.assert_array_equal(a, b)
     assert [derived.feasible(q) for q in Q] == [fresh.feasible(q) for q in Q]
     assert len(base.collision().static) == len(fresh.static) - 1        # the original is unchanged
+
+
+def test_the_default_search_starts_a_pool_only_for_long_work(monkeypatch):
+    """workers=None: in this process while the rest is estimated short; with the threshold at 0 s a
+    pool is started after the first batch — and the answer is the serial one, evaluation for evaluation."""
+    import os
+    from dataclasses import replace
+    from stiffpose.planning import place
+    if (os.cpu_count() or 1) < 2:
+        pytest.skip("one core: the default never starts a pool")
+    p = replace(sp.load_problem(ROOT / "problems/worktable_placement.toml").spec, holes=sp.load_problem(
+        ROOT / "problems/worktable_placement.toml").spec.holes[:3], samples=8, refine_starts=1, refine_steps=1,
+        map_steps=2)
+    started = []
+    real = place.process_pool
+    monkeypatch.setattr(place, "process_pool", lambda n: started.append(n) or real(n))
+    serial = sp.place_worktable(p, workers=1)
+    assert started == []
+    monkeypatch.setattr(place, "POOL_AFTER_S", 1e9)
+    sp.place_worktable(p)
+    assert started == []
+    monkeypatch.setattr(place, "POOL_AFTER_S", 0.0)
+    pooled = sp.place_worktable(p)
+    assert len(started) == 1
+    np.testing.assert_array_equal(pooled.history, serial.history)
+    assert pooled.objective == serial.objective and np.array_equal(pooled.variables, serial.variables)
