@@ -112,6 +112,24 @@ def test_ball_worst_against_sampling_the_sphere_and_the_disc():
     assert ball_worst(np.array([1.0, 0, 0]), np.diag([0.0, 2.0, 2.0])) == pytest.approx(5 ** 0.5, rel=1e-14)
 
 
+def test_disc_worst_is_exact_on_every_one_of_many_random_discs():
+    """max ‖a + B u‖ over the unit disc for 1000 random (a, B) against 200,000 rim points each (written
+    here): never below the best point, never above it by more than the sampling can miss (the
+    rim-sampling + Newton version fell up to 0.26 % short on 3 of these: worst cases under-reported)."""
+    from stiffpose.analysis.loads import disc_worst
+    g = np.random.default_rng(0)
+    a = g.normal(size=(1000, 3))
+    B = g.normal(size=(1000, 3, 2)) * g.uniform(0.01, 3, (1000, 1, 1))
+    t = np.linspace(0, 2 * np.pi, 200000, endpoint=False)
+    U = np.stack([np.cos(t), np.sin(t)])                                   # (2, n)
+    w = disc_worst(a, B)
+    bf = np.array([np.sqrt(((a[i][:, None] + B[i] @ U) ** 2).sum(axis=0).max()) for i in range(1000)])
+    assert np.all(bf <= w * (1 + 1e-12)), np.max(bf / w - 1)
+    assert np.all(w <= bf * (1 + 1e-8)), np.max(w / bf - 1)
+    one = np.array([disc_worst(a[i], B[i]) for i in range(0, 1000, 50)])
+    np.testing.assert_array_equal(one, w[::50])                          # a row's answer is the batch's
+
+
 def test_ellipsoid_objectives_match_sampled_forces():
     """worst_case and expected over an ellipsoid of forces (world), against sampling ‖δp‖ through
     sp.deflection at forces E u added to the nominal wrench."""

@@ -17,7 +17,9 @@ Three levels, each conservative, so the answer is that of the exact meshes:
    bound clears the threshold needs nothing more;
 2. the convex hull (FCL GJK, a few µs) is a lower bound too;
 3. only a pair whose hull distance is below the threshold is settled with the
-   exact meshes (FCL BVH, ~100 µs).
+   exact meshes (FCL BVH, ~100 µs) — unless one of the mesh's own vertices is
+   already closer to a box than the clearance, which proves the failure
+   (:meth:`CollisionScene.vertex_distance`, an upper bound: it never passes a pair).
 
 No proxy ever declares a contact that the exact meshes would not have; the
 exact meshes verify every returned answer (:meth:`CollisionScene.report`).
