@@ -174,15 +174,19 @@ def core_hits_arm(cs, q, T_tcp, poses=None) -> str | None:
         return None
     poses = cs.body_poses(q) if poses is None else poses
     o, z = T_tcp[:3, 3], T_tcp[:3, 2]
+    C, rad, start = cs.spheres(poses)
+    v = C - o                                                               # sphere centres from the TCP
+    t = v @ z
+    rho = np.linalg.norm(v - t[:, None] * z, axis=1)
+    cyl = np.array(cs.cores)                                                # (c, 3): radius, t0, t1
+    gap = np.hypot(np.maximum(rho - cyl[:, :1], 0.0),
+                   np.maximum(np.maximum(cyl[:, 1:2] - t, t - cyl[:, 2:3]), 0.0))   # (c, K) sphere centre → cylinder
+    reach = np.logical_or.reduceat(gap <= rad, start, axis=1)               # (c, B): a sphere of body b reaches core c
     cores = None
     for i in sorted(arm, key=lambda k: -cs.bodies[k].link):
         b = cs.bodies[i]
-        v = b.centres @ poses[i][:3, :3].T + poses[i][:3, 3] - o           # sphere centres from the TCP
-        t = v @ z
-        rho = np.linalg.norm(v - t[:, None] * z, axis=1)
-        near = [k for k, (r, t0, t1) in enumerate(cs.cores)                # a sphere reaches the cylinder
-                if (np.hypot(np.maximum(rho - r, 0.0), np.maximum(np.maximum(t0 - t, t - t1), 0.0)) <= b.radii).any()]
-        if not near:
+        near = np.flatnonzero(reach[:, i])
+        if not near.size:
             continue
         cores = _cores(cs, T_tcp) if cores is None else cores
         tf = fcl_transform(poses[i])

@@ -52,6 +52,9 @@ class CollisionScene:
             self.bodies.append(make_body(g.name, robot.n, -1, g.T, g.size, g.mesh))
         self.self_pairs = [(i, j) for i in range(len(self.bodies)) for j in range(i + 1, len(self.bodies))
                            if abs(self.bodies[i].link - self.bodies[j].link) >= ADJACENT]
+        # which pairs the last body group (link_6 and the tool, what J6 turns) takes part in
+        self._wrist_s = np.array([robot.n in (self.bodies[i].link, self.bodies[j].link) for i, j in self.self_pairs],
+                                 dtype=bool)
         # everything the batched queries need is built here, once: a scene is immutable
         # after construction and safe to query from several threads
         r = robot
@@ -94,6 +97,7 @@ class CollisionScene:
         self._static_hull = [fcl.CollisionObject(b.hull, fcl_transform(b.T_local)) for b in self.static]
         moving = [i for i, b in enumerate(self.bodies) if b.link >= 1]
         self.obstacle_pairs = [(i, j) for i in moving for j in range(len(self.static))]
+        self._wrist_o = np.array([self.bodies[i].link == self.robot.n for i, _ in self.obstacle_pairs], dtype=bool)
         # static sphere centres in world
         self._sc = [b.T_local[:3, :3] @ b.centres.T + b.T_local[:3, 3:4] for b in self.static]
         boxes = [j for j, s in enumerate(self.static) if s.box_half is not None]
@@ -153,6 +157,13 @@ class CollisionScene:
             ib.extend(Bm.ravel())
         self._sa, self._sb = np.array(ia, int), np.array(ib, int)
         self._sseg = np.array(seg, int)
+
+    def spheres(self, poses) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The covering spheres of the robot's bodies at ``poses (B, 4, 4)`` (:meth:`body_poses`):
+        ``centres (K, 3)`` world [m], ``radii (K,)`` [m] and ``start (B,)``, where each body's run of
+        spheres begins (body b owns ``start[b]`` up to the next start)."""
+        Po = poses[self._owner]
+        return np.einsum("kab,kb->ka", Po[:, :3, :3], self._loc) + Po[:, :3, 3], self._rad, self._seg
 
     def lower_bounds(self, q, poses=None) -> tuple[np.ndarray, np.ndarray]:
         """Sphere lower bounds on every pair distance for postures ``q (N, 6)`` (``poses``: their
@@ -239,13 +250,6 @@ class CollisionScene:
         ob = ((self._static_hull if kind == "hull" else self.static_objects)[j] if static else objs[j])
         return self.distance(objs[i], ob)
 
-    def _in_part(self, i: int, j: int, static: bool, part: str) -> bool:
-        if part == "all":
-            return True
-        last = self.robot.n
-        touches = self.bodies[i].link == last or (not static and self.bodies[j].link == last)
-        return touches if part == "wrist" else not touches
-
     def feasible(self, q, lb=None, part: str = "all", poses=None) -> bool:
         """Exact answer to "does posture ``q (6,)`` keep the clearance and not self-collide?".
 
@@ -260,12 +264,16 @@ class CollisionScene:
             lb = (lo[0], ls[0])
         poses = self.body_poses(q) if poses is None else poses
         hull, exact = None, None
-        for pairs, bounds, static in ((self.obstacle_pairs, lb[0], True), (self.self_pairs, lb[1], False)):
+        for pairs, bounds, static, wrist in ((self.obstacle_pairs, lb[0], True, self._wrist_o),
+                                             (self.self_pairs, lb[1], False, self._wrist_s)):
             # touching is a collision even with a zero clearance (FCL reports 0 for contact)
             passes = (lambda d: d >= self.clearance and d > 0.0) if static else (lambda d: d > 0.0)
-            for k, (i, j) in enumerate(pairs):
-                if passes(bounds[k]) or not self._in_part(i, j, static, part):
-                    continue
+            b = np.asarray(bounds, float)
+            todo = ~((b >= self.clearance) & (b > 0.0) if static else b > 0.0)      # not cleared by spheres
+            if part != "all":
+                todo &= wrist if part == "wrist" else ~wrist
+            for k in np.flatnonzero(todo):
+                i, j = pairs[k]
                 if hull is None:
                     hull = self.objects(poses, "hull")
                 if passes(self.pair_distance(i, j, static, poses, hull, "hull") - HULL_SLACK):

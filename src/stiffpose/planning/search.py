@@ -18,6 +18,8 @@ GAMMA_STEP = 2.5
 LB_CHUNK = 16
 #: local refinements (IPOPT) per hole with a tilt cone, a free axis or an off-axis TCP
 REFINE_STARTS = 8
+#: candidates per hole whose sphere bounds :meth:`Search.fixed_axis` computes up front
+FIRST_BOUNDS = 3
 
 
 # --------------------------------------------------------------------------- directions
@@ -62,8 +64,12 @@ class Search:
         pts = np.stack([h.point for h in holes])
         out = [cls(scene, h, dirs[k], gam0, objective, s)
                for k, (h, s) in enumerate(zip(holes, sample(scene, pts, dirs, gam0, objective, holes)))]
-        # the sphere bounds of every feasible candidate of every hole, in one call
-        idx = [(k, int(s)) for k, sr in enumerate(out) for s in np.flatnonzero(sr.feas[0, 0])]
+        # the sphere bounds of the best FIRST_BOUNDS feasible candidates of every hole, in one call
+        # (most holes need no more; the rest come in the hole's own batch when asked)
+        idx = []
+        for k, sr in enumerate(out):
+            feas = np.flatnonzero(sr.feas[0, 0])
+            idx += [(k, int(s)) for s in feas[np.argsort(sr.obj[0, 0, feas], kind="stable")][:FIRST_BOUNDS]]
         if idx:
             cs = scene.collision()
             Q = np.array([out[k].q[0, 0, s] for k, s in idx])
