@@ -7,8 +7,8 @@ placement (table centred in front of the robot) and against --random uniform
 random placements in the same search box, all evaluated with the same inner
 posture planner. Speed: both bundled problems searched in this process (after
 one warm-up search), with the default (this process, a pool only for long
-searches), 1 and 2 workers — medians of --repeats; the CLI's wall time from a
-fresh process (imports, meshes, search, final check, figure); one placement
+searches), 1 and 2 workers — medians of --repeats; the first search of a fresh
+process; the CLI's wall time from a fresh process (imports, meshes, search, final check, figure); one placement
 evaluation (the search's fast path and the full per-hole evaluation) against
 the number of holes.
 """
@@ -68,6 +68,13 @@ def main():
             t, res = _median_time(lambda: sp.place_worktable(q, workers=w), a.repeats)
             row.append(f"{'default' if w is None else f'{w} worker(s)'} {t:.2f} s")
         print(f"  {path.name} ({len(q.holes)} holes, {res.evaluations} placements): " + ", ".join(row))
+    cold = ("import sys, time; import stiffpose as sp; p = sp.load_problem(sys.argv[1]).spec; "
+            "t = time.perf_counter(); sp.place_worktable(p); print(time.perf_counter() - t)")
+    for path in (PROBLEM, FIXTURE):
+        t = float(subprocess.run([sys.executable, "-c", cold, str(path)], check=True, capture_output=True,
+                                 text=True).stdout)
+        print(f"  {path.name}: the first search in a fresh process (meshes, compiled kernels, scipy.stats "
+              f"loaded on the way): {t:.2f} s")
     for path in (PROBLEM, FIXTURE):
         with tempfile.TemporaryDirectory() as out:
             t = time.perf_counter()

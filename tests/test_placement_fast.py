@@ -187,3 +187,18 @@ def test_the_default_search_starts_a_pool_only_for_long_work(monkeypatch):
     assert len(started) == 1
     np.testing.assert_array_equal(pooled.history, serial.history)
     assert pooled.objective == serial.objective and np.array_equal(pooled.variables, serial.variables)
+
+
+def test_a_pose_visited_twice_is_evaluated_once(monkeypatch):
+    """The search asks evaluate_many for poses it has seen (a compass step clipped at a bound): each full
+    pose is evaluated once, every visit keeps its place in the answer."""
+    from stiffpose.planning import place
+    p = sp.load_problem(ROOT / "problems/worktable_placement.toml").spec
+    calls = []
+    real = place.work
+    monkeypatch.setattr(place, "work", lambda item: calls.append(item[1]) or real(item))
+    seen: dict = {}
+    a = place.evaluate_many(p, [[0.8, 0.0, 0.0], [0.7, 0.1, 0.2], [0.8, 0.0, 0.0]], None, seen=seen)
+    b = place.evaluate_many(p, [[0.7, 0.1, 0.2], [0.8, 0.0, 0.0, 0.55, 0.0, 0.0]], None, seen=seen)
+    assert len(calls) == 2 and a[0] is a[2] and b[0] is a[1] and b[1] is a[0]
+    assert a[0][1] == PL.placement_objective(p, [0.8, 0.0, 0.0])[0]

@@ -29,19 +29,23 @@ def work(item):
     return problem.full(pose), obj, why
 
 
-def evaluate_many(problem, poses, executor, progress=None):
-    items = [(problem, np.asarray(p, float)) for p in poses]
-    if executor is None:
-        out = [work(it) for it in items]
-        if progress:
-            progress(len(items))
-        return out
-    out = []
-    for r in executor.map(work, items):
-        out.append(r)
+def evaluate_many(problem, poses, executor, progress=None, seen=None):
+    """``work`` for every pose, in order, through ``executor`` (None: in this process). ``seen``: a dict
+    of the answers so far by the full pose's bytes — a pose the search visits again (a compass step
+    clipped at a bound, a map point already sampled) is answered from it, not evaluated again."""
+    seen = {} if seen is None else seen
+    full = [problem.full(p) for p in poses]
+    keys = [f.tobytes() for f in full]
+    todo = list(dict.fromkeys(k for k in keys if k not in seen))
+    items = [(problem, full[keys.index(k)]) for k in todo]
+    results = map(work, items) if executor is None else executor.map(work, items)
+    for k, r in zip(todo, results):
+        seen[k] = r
         if progress:
             progress(1)
-    return out
+    if progress and len(keys) > len(todo):
+        progress(len(keys) - len(todo))
+    return [seen[k] for k in keys]
 
 
 def naive_pose(problem: PlacementProblem) -> np.ndarray:
@@ -109,7 +113,8 @@ def place_worktable(problem: PlacementProblem, executor: Executor | None = None,
         cand[:, active] = lo[active] + pts[:, :len(active)] * span[active]
         naive = naive_pose(problem)
         t0 = time.perf_counter()
-        evals = evaluate_many(problem, np.vstack([naive[None], cand]), ex, tick)
+        seen: dict = {}                                   # full pose bytes → answer: no pose twice
+        evals = evaluate_many(problem, np.vstack([naive[None], cand]), ex, tick, seen)
         if auto and (time.perf_counter() - t0) / len(evals) * (n_total - len(evals)) > POOL_AFTER_S:
             ex, own = process_pool(os.cpu_count() or 1), True
         hist = [(p, o) for p, o, _ in evals]
@@ -130,7 +135,7 @@ def place_worktable(problem: PlacementProblem, executor: Executor | None = None,
                             trial.append(t)
                 if not trial:
                     break
-                res = evaluate_many(problem, trial, ex, tick)
+                res = evaluate_many(problem, trial, ex, tick, seen)
                 hist += [(pp, oo) for pp, oo, _ in res]
                 j = int(np.argmin([r[1] for r in res]))
                 if res[j][1] < o:
@@ -145,7 +150,7 @@ def place_worktable(problem: PlacementProblem, executor: Executor | None = None,
             xs = np.linspace(problem.x[0], problem.x[1], problem.map_steps)
             ys = np.linspace(problem.y[0], problem.y[1], problem.map_steps)
             grid = [np.r_[x, y, best_pose[2:]] for x in xs for y in ys]
-            res = evaluate_many(problem, grid, ex, tick)
+            res = evaluate_many(problem, grid, ex, tick, seen)
             vals = np.array([r[1] for r in res]).reshape(len(xs), len(ys))
             hist += [(pp, oo) for pp, oo, _ in res]
             fmap = {"x": xs, "y": ys, "yaw": best_pose[2], "objective": np.where(np.isfinite(vals), vals, np.nan)}

@@ -152,7 +152,8 @@ class PlacementResult:
     objective [m]; holes : one PostureResult per hole, in order; map : dict with
     ``x`` (nx,), ``y`` (ny,), ``objective`` (nx, ny) [m] (NaN infeasible) at the best
     yaw (and height and tilt); naive : {"pose", "objective"} of the table centred in front of
-    the robot; evaluations : number of placements evaluated; history : (k, 7) every evaluated
+    the robot; evaluations : number of placements visited (one visited twice counts twice, it is
+    evaluated once); history : (k, 7) every visited
     variable vector and its objective; variables : (6,) the full answer (x, y, yaw, z, tilt_x, tilt_y).
     """
 
