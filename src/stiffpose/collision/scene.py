@@ -159,11 +159,12 @@ class CollisionScene:
         self._sseg = np.array(seg, int)
 
     def spheres(self, poses) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The covering spheres of the robot's bodies at ``poses (B, 4, 4)`` (:meth:`body_poses`):
-        ``centres (K, 3)`` world [m], ``radii (K,)`` [m] and ``start (B,)``, where each body's run of
-        spheres begins (body b owns ``start[b]`` up to the next start)."""
-        Po = poses[self._owner]
-        return np.einsum("kab,kb->ka", Po[:, :3, :3], self._loc) + Po[:, :3, 3], self._rad, self._seg
+        """The covering spheres of the robot's bodies at ``poses (..., B, 4, 4)`` (:meth:`body_poses`):
+        ``centres (..., K, 3)`` world [m], ``radii (K,)`` [m] and ``start (B,)``, where each body's run
+        of spheres begins (body b owns ``start[b]`` up to the next start)."""
+        Po = poses[..., self._owner, :, :]
+        return (np.einsum("...kab,kb->...ka", Po[..., :3, :3], self._loc) + Po[..., :3, 3], self._rad,
+                self._seg)
 
     def lower_bounds(self, q, poses=None) -> tuple[np.ndarray, np.ndarray]:
         """Sphere lower bounds on every pair distance for postures ``q (N, 6)`` (``poses``: their
@@ -177,8 +178,7 @@ class CollisionScene:
             return np.zeros((n, 0)), np.zeros((n, 0))
         P = self.body_poses(q) if poses is None else poses              # (N, B, 4, 4)
         N, B = P.shape[:2]
-        Po = P[:, self._owner]                                           # (N, K, 4, 4)
-        C = np.einsum("nkab,kb->nka", Po[..., :3, :3], self._loc) + Po[..., :3, 3]
+        C = self.spheres(P)[0]                                           # (N, K, 3)
         # every sphere against every static body → per (body, static) minimum
         S = len(self.static)
         d_sph = np.full((N, len(self._rad), S), np.inf)

@@ -80,11 +80,10 @@ def hole_objectives(robot, q, d, owner, holes, objective: str) -> np.ndarray:
     """
     out = np.empty(len(q))
     w = np.empty((len(q), 6))
+    groups: dict = {}                                # None | "disc" | ("own", h) → the holes batched
     for h in np.unique(owner):
         k = owner == h
         w[k] = holes[h].wrench(d[k])
-    groups: dict = {}
-    for h in np.unique(owner):
         kind = holes[h].load_set
         groups.setdefault(kind if kind in (None, "disc") else ("own", int(h)), []).append(int(h))
     for key, hs in groups.items():

@@ -36,8 +36,9 @@ def evaluate_many(problem, poses, executor, progress=None, seen=None):
     seen = {} if seen is None else seen
     full = [problem.full(p) for p in poses]
     keys = [f.tobytes() for f in full]
-    todo = list(dict.fromkeys(k for k in keys if k not in seen))
-    items = [(problem, full[keys.index(k)]) for k in todo]
+    new = {k: f for k, f in zip(keys, full) if k not in seen}        # in order, each pose once
+    todo = list(new)
+    items = [(problem, new[k]) for k in todo]
     results = map(work, items) if executor is None else executor.map(work, items)
     for k, r in zip(todo, results):
         seen[k] = r

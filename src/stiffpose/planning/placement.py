@@ -32,8 +32,7 @@ from stiffpose.errors import InputError
 from stiffpose.frames import rot_x, rot_y, rot_z, transform
 from stiffpose.scenario import Geometry, Scenario
 from stiffpose.analysis.objectives import on_axis_tool
-from stiffpose.analysis.singularity import within_margins
-from stiffpose.planning.posture import Hole, plan_posture
+from stiffpose.planning.posture import Hole, plan_posture, pose_checks
 from stiffpose.planning.candidates import hole_objectives
 from stiffpose.planning.search import GAMMA_STEP, Search, gamma_order
 
@@ -255,15 +254,11 @@ def placement_objective(problem: PlacementProblem, pose) -> tuple[float, str]:
             return np.inf, f"hole {h.name!r}: no feasible posture (not diagnosed)"
         qs.append(hit[3])
     Q = np.array(qs)
-    T = robot.fk(Q)
-    d = T[:, :3, 2]
-    axes = np.stack([h.axis for h in holes])
-    pts = np.stack([h.point for h in holes])
-    if (np.linalg.norm(T[:, :3, 3] - pts, axis=1).max() > 1e-9 or (np.sum(d * axes, axis=1) < 1 - 1e-12).any()
-            or not robot.within_limits(Q).all() or not within_margins(robot, Q, scene.singularity).all()):
-        obj, _, why = evaluate_placement(problem, pose, diagnose=False)    # pragma: no cover - the full checks
+    T, ok = pose_checks(scene, Q, np.stack([h.point for h in holes]), np.stack([h.axis for h in holes]), 1.0)
+    if not ok.all():                                       # pragma: no cover - the full path decides
+        obj, _, why = evaluate_placement(problem, pose, diagnose=False)
         return obj, why
-    vals = hole_objectives(robot, Q, d, np.arange(len(holes)), holes, problem.posture_objective)
+    vals = hole_objectives(robot, Q, T[:, :3, 2], np.arange(len(holes)), holes, problem.posture_objective)
     return float(vals.max() if problem.objective == "max" else vals.mean()), ""
 
 

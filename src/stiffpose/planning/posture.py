@@ -44,22 +44,36 @@ from stiffpose.planning.search import (GAMMA_STEP, REFINE_STARTS, Search, gamma_
                                       refine_seeds, tilt_cone)
 from stiffpose.status import Status
 
-__all__ = ["GAMMA_STEP", "REFINE_STARTS", "Hole", "PostureResult", "plan_posture", "plan_postures"]
+__all__ = ["GAMMA_STEP", "REFINE_STARTS", "Hole", "PostureResult", "plan_posture", "plan_postures", "pose_checks"]
+
+
+def pose_checks(scene, q, points, d_target=None, cos_tilt: float = -1.0):
+    """The exact checks of final postures short of collision: the TCP on its hole point (1e-9 m), the
+    tool axis within the cone ``cos_tilt`` about ``d_target`` (1e-12; None: any axis), the joint limits
+    and the singularity margins. ``q (..., n)``, ``points (..., 3)`` [m], ``d_target (..., 3)`` →
+    ``(T (..., 4, 4), ok (...))``.
+
+    >>> import stiffpose as sp
+    >>> s = sp.load_scenario(sp.data_root() / "scenarios/cells/m10ia_drilling_cell.toml")
+    >>> q = np.array([0.1, 0.3, -0.2, 0.0, -1.1, 0.4])
+    >>> T = s.robot.fk(q)
+    >>> bool(pose_checks(s, q, T[:3, 3], T[:3, 2], 1.0)[1]), bool(pose_checks(s, q, T[:3, 3] + 1e-6)[1])
+    (True, False)
+    """
+    r = scene.robot
+    T = r.fk(q)
+    ok = np.linalg.norm(T[..., :3, 3] - points, axis=-1) <= 1e-9
+    if d_target is not None:
+        ok &= np.sum(T[..., :3, 2] * d_target, axis=-1) >= cos_tilt - 1e-12
+    return T, ok & r.within_limits(q) & within_margins(r, q, scene.singularity)
 
 
 def _verify(scene, hole, q, d_target, cos_tilt, report: bool = True):
-    """Exact checks of a final posture: FK on the hole, axis in the cone, limits, margins, meshes
-    (with ``report`` the least distances and their pairs too, else only the exact decision)."""
+    """Exact checks of a final posture: :func:`pose_checks`, then the meshes (with ``report`` the least
+    distances and their pairs too, else only the exact decision)."""
     r = scene.robot
-    T = r.fk(q)
-    if np.linalg.norm(T[:3, 3] - hole.point) > 1e-9:
-        return None
-    d = T[:3, 2]
-    if d_target is not None and float(d @ d_target) < cos_tilt - 1e-12:
-        return None
-    if not r.within_limits(q):
-        return None
-    if not within_margins(r, q, scene.singularity):
+    T, ok = pose_checks(scene, q, hole.point, d_target, cos_tilt)
+    if not ok:
         return None
     w_, s_, e_ = joint_margins(r, q)
     cs = scene.collision()
