@@ -36,7 +36,7 @@ COMMANDS = {
 ENTRY = "import sys; from stiffpose.cli import main; sys.argv[0] = 'stiffpose'; main()"
 #: libraries a one-pose command does not need (numba: the compiled kernels of the batched hot paths)
 HEAVY = ("numba", "llvmlite", "scipy", "scipy.stats", "scipy.optimize", "scipy.spatial", "trimesh", "fcl", "cvxpy",
-         "casadi", "matplotlib", "plotly", "ortools", "ompl", "ruckig", "yourdfpy", "dask")
+         "casadi", "matplotlib", "plotly", "ortools", "ompl", "ruckig", "yourdfpy", "dask", "pydantic")
 PROBE = ("import contextlib, io, json, sys\n"
          "from stiffpose.cli import main\n"
          "with contextlib.redirect_stdout(io.StringIO()):\n"

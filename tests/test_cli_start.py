@@ -19,7 +19,7 @@ from conftest import ROOT
 #: libraries none of these commands needs (numba: the compiled kernels of the batched hot paths; it would
 #: bring llvmlite and scipy.linalg with it)
 HEAVY = {"numba", "llvmlite", "scipy", "trimesh", "fcl", "cvxpy", "clarabel", "osqp", "casadi", "ortools", "ruckig",
-         "ompl", "matplotlib", "plotly", "yourdfpy", "dask", "PIL"}
+         "ompl", "matplotlib", "plotly", "yourdfpy", "dask", "PIL", "pydantic"}
 
 PROBE = """
 import contextlib, io, json, sys
