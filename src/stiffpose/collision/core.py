@@ -35,14 +35,14 @@ EPS = 1e-9
 #: inside the box by more than FCL's precision: the box itself then certainly touches it
 INSET = 1e-6
 def core_cylinders(cs, named: bool = False) -> list[tuple]:
-    """Cylinders about the tool axis inside the tool boxes: ``(radius, t0, t1)`` [m] with the axis
+    """Cylinders about the tool axis inside the tool boxes (and the flange's mesh, :func:`_link_cores`): ``(radius, t0, t1)`` [m] with the axis
     running from ``t0`` to ``t1`` along the TCP's z (negative: behind the tip); ``named``: with the
     tool box's name, ``(radius, t0, t1, name)``.
 
     >>> import stiffpose as sp
     >>> s = sp.load_scenario(sp.data_root() / "scenarios/cells/m10ia_drilling_cell.toml")
     >>> [tuple(round(v, 3) for v in c) for c in core_cylinders(s.collision())]
-    [(0.045, -0.22, -0.07), (0.015, -0.07, -0.02)]
+    [(0.045, -0.22, -0.07), (0.015, -0.07, -0.02), (0.031, -0.232, -0.221)]
     """
     r = cs.robot
     T_tcp = r.T_flange_tcp
@@ -61,6 +61,26 @@ def core_cylinders(cs, named: bool = False) -> list[tuple]:
         t0, t1 = sorted(((-b.box_half[k] - po[k]) / dz[k], (b.box_half[k] - po[k]) / dz[k]))
         if radius > 2 * INSET and t1 - t0 > 2 * INSET:
             out.append((float(radius - INSET), float(t0 + INSET), float(t1 - INSET)) + ((b.name,) if named else ()))
+    return out + _link_cores(cs, named)
+
+
+def _link_cores(cs, named: bool) -> list[tuple]:
+    """The cores of the last link's meshes (the flange) when the TCP lies on J6's axis and points along
+    it: turning the tool about its axis is then turning J6, and a cylinder about that axis inside the
+    mesh (:func:`~stiffpose.collision.mesh_core.mesh_core`) stands still like a tool box's core."""
+    from stiffpose.collision.mesh_core import mesh_core
+    r = cs.robot
+    T = r.chain.F[-1] @ r.chain.T_tip                   # the TCP in the frame J6 turns about z
+    if np.hypot(T[0, 3], T[1, 3]) > 1e-12 or abs(abs(T[2, 2]) - 1.0) > 1e-12:
+        return []
+    out = []
+    for i, b in enumerate(cs.bodies):
+        if b.link != r.n or b.mesh_index < 0 or b.source is None:
+            continue
+        P = np.linalg.inv(r.chain.T_tip) @ cs._place[i]        # the mesh in the TCP frame
+        core = mesh_core(b.source[0], b.source[1], tuple(float(v) for v in P.ravel()))
+        if core is not None:
+            out.append(core + ((b.name,) if named else ()))
     return out
 
 
