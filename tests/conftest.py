@@ -1,5 +1,6 @@
 import os
 from pathlib import Path
+from types import MappingProxyType
 
 import numpy as np
 import pytest
@@ -76,3 +77,25 @@ def drill_job_solved_once(monkeypatch, drill_job_result):
                 return drill_job_result
         return real(self, progress=progress, **options)
     monkeypatch.setattr(JobProblem, "solve", solve)
+
+
+# Under pytest-xdist (the README's `-n auto`, `--dist loadgroup`) the tests that share a once-per-process
+# answer run in one worker, so that it is still computed once per test run: by the fixtures they ask for,
+# the pinned groups that read the same answer, and the tests that call benchmarks/runs.py themselves.
+SHARED = MappingProxyType({
+    "drill_job": ({"drill_job_result", "drill_job_solved_once"}, {"drill_job", "job_memory"}, ()),
+    "placements": ({"worktable_placement_result"}, {"placement", "placement_search", "fixture_placement"},
+                   ("test_search_within_a_tenth_of_a_percent_of_the_dense_reference",)),
+    "free_axis_plans": (set(), {"free_axis_study", "robust_study"}, ()),
+    "drill_posture": ({"drill_posture_result"}, {"drill_posture"}, ()),
+})
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        pinned = getattr(getattr(item, "callspec", None), "params", {}).get("group")
+        for name, (fixtures, groups, tests) in SHARED.items():
+            if (fixtures & set(item.fixturenames) or (pinned in groups and "test_pinned" in item.nodeid)
+                    or item.originalname in tests):
+                item.add_marker(pytest.mark.xdist_group(name))
+                break

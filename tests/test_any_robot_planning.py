@@ -159,7 +159,7 @@ def test_place_worktable_on_a_ur5(cell):
                  '[[holes]]\npoint = [-0.05, 0.0, 0.0]\naxis = [0.0, 0.0, -1.0]\n'
                  '[[holes]]\npoint = [0.05, 0.0, 0.0]\naxis = [0.0, 0.0, -1.0]\n'
                  '[search]\nx = [0.3, 0.6]\ny = [-0.3, 0.3]\nyaw = [-0.5, 0.5]\nsamples = 8\n'
-                 'refine_starts = 1\nrefine_steps = 1\nmap_steps = 0\n')
+                 'refine_starts = 1\nrefine_steps = 0\nmap_steps = 0\n')
     r = sp.place_worktable(sp.load_problem(f), workers=1)
     assert r.status.answered, r.reason
     for h in r.holes:

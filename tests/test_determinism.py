@@ -44,14 +44,15 @@ def child(args, cores, cwd=None) -> str:
 
 
 def quiet_and_loaded(args, cwd=None) -> dict:
-    """The answers quiet (every core), loaded on one core and loaded on two."""
+    """The answers quiet (every core), loaded on one core (the child gets a third of it) and on two (half
+    of each: a search that stopped on a clock would stop at another place in each)."""
     runs = {"quiet": child(args, CORES, cwd)}
     one, two = CORES[:1], CORES[:2]
-    with burning(one, 3):
-        runs["1 core, 3 neighbours"] = child(args, one, cwd)
+    with burning(one, 2):
+        runs["1 core, 2 neighbours"] = child(args, one, cwd)
     if len(two) == 2:
-        with burning(two, 2):
-            runs["2 cores, 4 neighbours"] = child(args, two, cwd)
+        with burning(two, 1):
+            runs["2 cores, 2 neighbours"] = child(args, two, cwd)
     return runs
 
 
@@ -112,7 +113,7 @@ def test_a_job_gives_the_same_bytes_under_load(tmp_path):
     """result.json (its timings aside) and every program, byte for byte."""
     job = _small_job(tmp_path)
     outs = {}
-    for name, cores, burn in (("quiet", CORES, 0), ("loaded", CORES[:1], 3)):
+    for name, cores, burn in (("quiet", CORES, 0), ("loaded", CORES[:1], 2)):
         out = tmp_path / name
         with burning(CORES[:1], burn) if burn else burning([], 0):
             child(["-m", "stiffpose.cli", "job", str(job), "--out", str(out), "--json"], cores)

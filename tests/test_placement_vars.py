@@ -61,6 +61,12 @@ def tall(tmp_path_factory):
     return sp.load_problem(p).spec
 
 
+@pytest.fixture(scope="module")
+def tall_serial(tall):
+    """``sp.place_worktable(tall, workers=1)``, searched once for the module (a frozen result)."""
+    return sp.place_worktable(tall, workers=1)
+
+
 def test_geometry_of_height_and_tilt(tall):
     """Table box, part box and world holes for a full variable vector, against rotations written here;
     z snaps to the listed heights; a (3,) pose keeps the old meaning."""
@@ -82,10 +88,10 @@ def test_geometry_of_height_and_tilt(tall):
     assert np.allclose(hi, [0.9, 0.6, np.deg2rad(-90), 0.8, 0, 0])
 
 
-def test_search_over_height_and_tilt_keeps_every_body_clear(tall):
+def test_search_over_height_and_tilt_keeps_every_body_clear(tall, tall_serial):
     """The answer uses a listed height, stays in the box, beats its naive setup, and every hole's
     posture keeps the clearance to the table and the part (re-checked on a fresh scene)."""
-    r = sp.place_worktable(tall, workers=1)
+    r = tall_serial
     assert r.status == "optimal" and r.variables[3] in (0.4, 0.6, 0.8)
     lo, hi = tall.bounds()
     assert np.all(r.variables >= lo - 1e-12) and np.all(r.variables <= hi + 1e-12)
@@ -125,10 +131,10 @@ def test_bundled_fixture_problem_states_its_outcome():
     assert why == "" and all(h.status == "optimal" for h in holes) and obj < nv
 
 
-def test_dask_local_cluster_gives_the_serial_answer(tall):
+def test_dask_local_cluster_gives_the_serial_answer(tall, tall_serial):
     """The Dask path for real: a 2-worker LocalCluster's executor returns the serial answer."""
     distributed = pytest.importorskip("distributed")
-    serial = sp.place_worktable(tall, workers=1)
+    serial = tall_serial
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cl, \
             distributed.Client(cl) as client:
         r = sp.place_worktable(tall, executor=client.get_executor())
