@@ -107,6 +107,7 @@ def test_infeasible_search_box(tmp_path):
     (lambda s: s.replace("axis = [0.0, 0.0, -1.0]", "axis = [0.0, 0.0, 0.0]", 1), "holes[0]: hole 'hole 1': axis"),
     (lambda s: s.replace("thrust = 300.0", "thrust = -1.0", 1), "holes[0].thrust: expected a number ≥ 0"),
     (lambda s: s.replace("samples = 8", "samples = 2.5"), "search.samples: expected an integer"),
+    (lambda s: s.replace("samples = 8", "samples = 8\nhops = -1"), "search.hops"),
     (lambda s: s.replace(f'scenario = "{OPEN}"', 'scenario = "nope.toml"'), "nope.toml: file not found"),
 ])
 def test_bad_placement_files(tmp_path, edit, msg):
@@ -116,6 +117,19 @@ def test_bad_placement_files(tmp_path, edit, msg):
         sp.load_problem(p)
     res = CliRunner().invoke(app, ["place", str(p)])
     assert res.exit_code == 2 and "Traceback" not in res.stderr
+
+
+def test_hops_only_add_placements(small):
+    """``hops`` rounds run after the local searches: the samples are the same, the answer no worse, with
+    more placements (HOP_SAMPLES of them at least); the same bytes again."""
+    from dataclasses import replace
+
+    from stiffpose.planning.place import HOP_SAMPLES
+    r0, r1 = sp.place_worktable(small), sp.place_worktable(replace(small, hops=1))
+    again = sp.place_worktable(replace(small, hops=1))
+    assert r1.objective <= r0.objective and r1.evaluations >= r0.evaluations + HOP_SAMPLES
+    assert np.array_equal(r1.history[:small.samples + 1], r0.history[:small.samples + 1])
+    assert r1.history.tobytes() == again.history.tobytes() and r1.variables.tobytes() == again.variables.tobytes()
 
 
 def test_place_cli_json_and_plot(tmp_path):

@@ -18,10 +18,9 @@ import stiffpose as sp
 from conftest import ROOT
 from placement_reference import PROBLEMS, STORE, reference_objective
 
-#: the gap allowed to the dense reference: 0.1 % (the target), except on the fixture problem, whose best
-#: placement sits in a narrow basin none of the local searches enters (102.44 µm against 102.07 µm,
-#: +0.358 %; docs/placement.md) — pinned there so that it can only shrink
-GAP = {"fixture_placement": 0.0036}
+#: the gap allowed to the dense reference on every problem (the fixture problem's file asks for three
+#: hops to get there: without them its search stops 0.358 % above, docs/placement.md)
+GAP = 0.001
 
 
 @pytest.mark.parametrize("name", list(PROBLEMS))
@@ -30,8 +29,21 @@ def test_search_within_a_tenth_of_a_percent_of_the_dense_reference(name):
     path = str(PROBLEMS[name])
     assert reference_objective(path, ref["variables"]) == pytest.approx(ref["objective_m"], rel=1e-12)
     r = runs.placed(path)                   # sp.place_worktable, searched once per session (benchmarks/runs.py)
-    assert r.objective <= ref["objective_m"] * (1 + GAP.get(name, 0.001)), (r.objective, ref)
+    assert r.objective <= ref["objective_m"] * (1 + GAP), (r.objective, ref)
     assert reference_objective(path, r.variables) == pytest.approx(r.objective, rel=1e-9)
+
+
+def test_a_turn_about_j1_keeps_the_fixture_objective():
+    """docs/placement.md: away from the fixed obstacles the setup turned about J1's (vertical) axis is drilled
+    with the same postures, J1 turned: the reference placement turned by −40° and +30° evaluates to the
+    same objective (by the reference's own evaluator), so the search's answer 51° away is in its basin."""
+    ref = json.loads(STORE.read_text())["fixture_placement"]
+    path = str(PROBLEMS["fixture_placement"])
+    v = np.array(ref["variables"])
+    for turn in np.deg2rad([-40.0, 30.0]):
+        c, s = np.cos(turn), np.sin(turn)
+        w = np.r_[c * v[0] - s * v[1], s * v[0] + c * v[1], np.angle(np.exp(1j * (v[2] + turn))), v[3:]]
+        assert reference_objective(path, w) == pytest.approx(ref["objective_m"], rel=1e-9), np.rad2deg(turn)
 
 
 def test_the_worktable_answer_is_clear_on_the_oracle(worktable_placement_result):

@@ -1,6 +1,7 @@
 """The worktable placement search (docs/method.md §9): Sobol samples over the variables that vary,
 compass searches from the best distinct samples (coarse, along the axes), the best of them carried on
-to a fine tolerance (polling turned bases), a floor map; every batch through a
+to a fine tolerance (polling turned bases), ``hops`` rounds of samples around the best so far with
+fine searches from the best of them (where the problem asks), a floor map; every batch through a
 ``concurrent.futures.Executor``.
 
 Deterministic: every limit counts samples, halvings or rounds, never seconds; processes start only
@@ -40,6 +41,11 @@ BAND = 0.002
 TURN = (False, True)
 #: a range within this of 2π [rad] is a full turn: the heading wraps around (a file's ±3.1416)
 TURN_TOL = 1e-3
+#: a hop (``problem.hops`` rounds): HOP_SAMPLES Sobol points within ± HOP_RADIUS of each range around the
+#: best so far, decided against HOP_SLACK above it; fine searches (first step HOP_RADIUS / 4 of each
+#: range) from the HOP_STARTS best of them lying more than HOP_RADIUS / 4 of a range apart — where
+#: several placements of nearly the same objective lie close together (a minimax of holes that balance)
+HOP_SAMPLES, HOP_RADIUS, HOP_SLACK, HOP_STARTS = 64, 1 / 8, 0.02, 3
 #: a cap on any one compass search's rounds (each round polls every variable up and down)
 MAX_ROUNDS = 60
 #: the message for a pool whose workers died (in a script, most often the missing main guard)
@@ -134,6 +140,7 @@ def place_worktable(problem: PlacementProblem, *, executor: Executor | None = No
     span = hi - lo
     dims = int((span > 0).sum())
     n_total = (problem.samples + (problem.refine_starts * (problem.refine_steps + 2) + 8) * 2 * dims
+               + problem.hops * (HOP_SAMPLES + HOP_STARTS * 12 * 2 * dims)
                + problem.map_steps ** 2 + 1)                 # an estimate: the bar's length
     shown = ExitStack()                                   # the progress bar, closed in the finally below
     tick = counter(shown.enter_context(reporter(progress)), "placing the worktable", n_total)
@@ -148,6 +155,7 @@ def place_worktable(problem: PlacementProblem, *, executor: Executor | None = No
         naive = naive_pose(problem)
         evals = evaluate(np.vstack([naive[None], sobol_poses(problem, seed)]))
         local_searches(problem, evaluate, hist)
+        hops(problem, evaluate, hist, seed)
         fmap = floor_map(problem, evaluate, hist)
         tick.finish()
     except BrokenProcessPool:
@@ -167,17 +175,19 @@ def place_worktable(problem: PlacementProblem, *, executor: Executor | None = No
     return _answer(problem, hist, naive, evals[0], fmap)
 
 
-def sobol_poses(problem: PlacementProblem, seed: int = 0) -> np.ndarray:
-    """``problem.samples`` scrambled-Sobol poses ``(samples, 6)`` over the variables that vary (the
-    others at their fixed value), for the scrambling ``seed``."""
+def sobol_poses(problem: PlacementProblem, seed: int = 0, n: int | None = None, box=None) -> np.ndarray:
+    """``n`` (default ``problem.samples``) scrambled-Sobol poses ``(n, 6)`` over the variables that
+    vary (the others at their fixed value), for the scrambling ``seed``; in ``box`` = ``(lo, hi)``
+    (6,) each, default the problem's bounds."""
     from scipy.stats import qmc
-    lo, hi = problem.bounds()
+    n = problem.samples if n is None else n
+    lo, hi = problem.bounds() if box is None else box
     span = hi - lo
     active = np.flatnonzero(span > 0)                     # Sobol over the variables that vary only
     with warnings.catch_warnings():                      # "balance properties … power of 2": fine here
         warnings.simplefilter("ignore", UserWarning)
-        pts = qmc.Sobol(d=max(len(active), 1), scramble=True, seed=seed).random(problem.samples)
-    cand = np.tile(lo, (problem.samples, 1))
+        pts = qmc.Sobol(d=max(len(active), 1), scramble=True, seed=seed).random(n)
+    cand = np.tile(lo, (n, 1))
     cand[:, active] = lo[active] + pts[:, :len(active)] * span[active]
     return cand
 
@@ -203,6 +213,27 @@ def local_searches(problem: PlacementProblem, evaluate, hist: list) -> None:
     for r in local:
         if problem.refine_steps > 0 and r.objective <= top * (1 + BAND):
             compass(evaluate, r.pose, r.objective, r.step, lo, hi, fine, MAX_ROUNDS, TURN[1], period)
+
+
+def hops(problem: PlacementProblem, evaluate, hist: list, seed: int = 0) -> None:
+    """``problem.hops`` rounds, the k-th: :data:`HOP_SAMPLES` Sobol poses (scrambling ``seed + 1 + k``)
+    within ± :data:`HOP_RADIUS` of each range around the best of ``hist`` (a heading wrapped around
+    the turn, the others clipped into their bounds), each decided against :data:`HOP_SLACK` above
+    the best; fine compass searches (turned polls) from the :data:`HOP_STARTS` best distinct of them.
+    Every round runs (a count, not a test of improvement); every answer goes to ``hist``."""
+    lo, hi, _, _, fine, period = _steps(problem)
+    span = hi - lo
+    for k in range(problem.hops):
+        best_pose, best_obj = _best(hist)
+        if not np.isfinite(best_obj):
+            return
+        box = (best_pose - HOP_RADIUS * span, best_pose + HOP_RADIUS * span)
+        cand = sobol_poses(problem, seed + 1 + k, HOP_SAMPLES, box)
+        turned = lo + np.mod(cand - lo, np.where(period > 0, period, 1.0))     # a heading around the turn
+        cand = np.clip(np.where(period > 0, turned, cand), lo, hi)
+        res = evaluate(list(cand), best_obj * (1 + HOP_SLACK))
+        for p0, o0 in distinct_starts([(r[0], r[1]) for r in res], HOP_STARTS, span, HOP_RADIUS / 4, period):
+            compass(evaluate, p0, o0, HOP_RADIUS / 4 * span, lo, hi, fine, MAX_ROUNDS, TURN[1], period)
 
 
 def _best(hist: list):

@@ -17,7 +17,8 @@ the box of the variables (x, y, yaw, z, tilt_x, tilt_y; fixed ones have an empty
 objective is piecewise smooth with jumps where a hole's best posture stops being feasible, and the best
 placement usually sits at such an edge, so no gradient is used, the steps are halved down to
 1/4096 of each range and the fine searches poll a turned orthonormal basis every round (an edge that
-runs obliquely to the axes is walked along, not stalled at); a heading over a full turn wraps around.  A trial only has to be decided against the search's incumbent:
+runs obliquely to the axes is walked along, not stalled at); a heading over a full turn wraps around;
+``hops`` rounds of samples around the best so far are searched from where the problem asks.  A trial only has to be decided against the search's incumbent:
 :func:`placement_objective` stops once the holes' lower bounds show it is no better (``cutoff``).
 Every batch of candidates is evaluated through a ``concurrent.futures.Executor``: none by default (this
 process), a local process pool with ``workers=N``; a Dask ``Client.get_executor()`` or a Ray executor
@@ -58,7 +59,8 @@ class PlacementProblem:
     the available table heights [m] (z then snaps to the nearest); tilt_x, tilt_y : (2,) ranges [rad]
     of the fixture's tilt about the table's x then y axis (default 0); part : (3,) size [m] of the part
     box standing on the fixture (an obstacle that moves with it), or None; naive : (6,) the setup to
-    compare with (default :func:`naive_pose`'s rule).
+    compare with (default :func:`naive_pose`'s rule); hops : rounds of samples around the best so far
+    with fine searches from them (:func:`~stiffpose.planning.place.hops`; default 0: none).
     """
 
     scenario: Scenario
@@ -81,6 +83,7 @@ class PlacementProblem:
     tilt_y: np.ndarray | None = None
     part: np.ndarray | None = None
     naive: np.ndarray | None = None
+    hops: int = 0
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """``(lo, hi)`` (6,) of the variables :data:`VARIABLES` (equal where a variable is fixed)."""

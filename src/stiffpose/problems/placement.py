@@ -3,7 +3,7 @@
 Keys: ``scenario``, ``[worktable] size``, ``[part] size`` (optional: a box on the fixture, an obstacle
 that moves with it), ``[defaults]``, ``[[holes]]`` (in the part frame: the table-top frame when untilted),
 ``[search]`` (x, y, yaw ranges; optional z range or heights list, tilt_x, tilt_y ranges, angle_unit for
-yaw and tilts; objective, samples, refine_starts, refine_steps, map_steps, posture_objective).
+yaw and tilts; objective, samples, refine_starts, refine_steps, hops, map_steps, posture_objective).
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ from stiffpose.progress import Progress
 
 KIND = "placement"
 KEYS = ("scenario", "worktable", "part", "defaults", "holes", "search")
-SEARCH_KEYS = ("x", "y", "yaw", "objective", "samples", "refine_starts", "refine_steps", "map_steps",
+SEARCH_KEYS = ("x", "y", "yaw", "objective", "samples", "refine_starts", "refine_steps", "hops", "map_steps",
                "posture_objective", "z", "heights", "tilt_x", "tilt_y", "angle_unit", "naive")
 #: bounds on the work one file may ask for (each sample plans every hole)
 MAX_SAMPLES = 100_000
@@ -156,10 +156,10 @@ def load(doc: dict, path) -> PlacementJob:
             raise InputError(f"{pw}.size: expected 3 positive sizes of at most {MAX_REACH:g} m, got {part.tolist()}")
     ints = {k: schema.integer(s, k, sw, dv, lo=lo, hi=hi) for k, dv, lo, hi in (
         ("samples", 64, 4, MAX_SAMPLES), ("refine_starts", 3, 0, 100), ("refine_steps", 4, 0, MAX_STEPS),
-        ("map_steps", 9, 0, MAX_STEPS))}
+        ("hops", 0, 0, MAX_STEPS), ("map_steps", 9, 0, MAX_STEPS))}
     spec = PlacementProblem(scene, size, holes, rng["x"], rng["y"], rng["yaw"],
                             schema.string(s, "objective", sw, "max", ("max", "mean")), ints["samples"],
                             ints["refine_starts"], ints["refine_steps"], ints["map_steps"],
                             schema.string(s, "posture_objective", sw, "norm", OBJECTIVES), where, Path(where).stem,
-                            rng["z"], heights, rng["tilt_x"], rng["tilt_y"], part, naive)
+                            rng["z"], heights, rng["tilt_x"], rng["tilt_y"], part, naive, ints["hops"])
     return PlacementJob(source=path, name=path.stem, spec=spec)
