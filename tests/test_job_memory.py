@@ -23,15 +23,16 @@ def _cands(robot, n_holes, k, seed=0):
 
 
 def test_a_bounded_pair_cache_gives_the_same_sequence(robot):
-    """40 holes × 12 candidates: the first order alone asks for 40 × 12 pair tables (~0.5 MB); with room
-    for 6 of them the cache stays within its bound and the order, choice, cycle and flips are the same."""
+    """40 holes × 12 candidates: each ladder over an order asks for 40 pair tables (the first order's costs
+    towards the nearest holes are their least values, no table: MoveTables.least); with room for 6 of
+    them the cache stays within its bound and the order, choice, cycle and flips are the same."""
     cands, home = _cands(robot, 40, 12), np.zeros(robot.n)
     lim = limits_of(robot)
     full = MoveTables(cands, home, lim, 5.0, 0, max_bytes=None)
     small = MoveTables(cands, home, lim, 5.0, 0, max_bytes=6 * 12 * 12 * 8)
     a, b = sequence(cands, home, lim, tables=full), sequence(cands, home, lim, tables=small)
     assert 0 < small.cached_bytes <= 6 * 12 * 12 * 8      # the cache is the one MoveTables fills, and bounded
-    assert full.cached_bytes > 50 * small.cached_bytes
+    assert full.cached_bytes > 5 * small.cached_bytes
     assert (a.order, a.choice, a.flips) == (b.order, b.choice, b.flips)
     assert a.cycle_time_s == b.cycle_time_s and a.objective == b.objective
 

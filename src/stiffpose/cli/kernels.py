@@ -1,5 +1,5 @@
 """The first run of a fresh install: numba compiles stiffpose's kernels (closed-form IK, the chain walk,
-box distances, singularity measures) once and keeps them in its cache (``cache=True``: ``__pycache__``
+box distances, singularity measures, the job's move times and linear moves) once and keeps them in its cache (``cache=True``: ``__pycache__``
 beside the sources, or ``$NUMBA_CACHE_DIR``); later runs load them.  A command that finds them missing
 from the cache says so before it starts; ``python -m stiffpose.cli.kernels`` compiles them at install
 time (docs/file-formats.md, "The first run").
@@ -15,7 +15,8 @@ import os
 CORE = (("stiffpose.kinematics.opw_kernels", "check_poses"), ("stiffpose.kinematics.opw_kernels", "candidates"),
         ("stiffpose.kinematics.opw_kernels", "winding_counts"), ("stiffpose.kinematics.opw_kernels", "winding_rows"),
         ("stiffpose.kinematics.fast", "_walk"), ("stiffpose.collision.boxes", "box_box"),
-        ("stiffpose.collision.boxes", "points_box"), ("stiffpose.analysis.measures_fast", "measures"))
+        ("stiffpose.collision.boxes", "points_box"), ("stiffpose.analysis.measures_fast", "measures"),
+        ("stiffpose.job.kernels", "slowest_joint"), ("stiffpose.job.kernels", "least"), ("stiffpose.job.kernels", "follow"))
 #: what the note says the compile takes (docs/file-formats.md: measured on the 2-core test machine)
 COMPILE_S = "30–90 s, once"
 
@@ -50,6 +51,8 @@ def first_run_note() -> str | None:
 def compile_all() -> list[str]:
     """Compile every kernel into numba's cache by planning one hole of the bundled cell (the IK, chain,
     collision and margin kernels) and the worst case of a lateral load set; returns what was compiled."""
+    import numpy as np
+
     import stiffpose as sp
     from stiffpose.io.paths import data_root
     before = set(uncompiled())
@@ -57,6 +60,14 @@ def compile_all() -> list[str]:
     r = sp.plan_posture(cell, sp.Hole([0.95, -0.15, 0.55], [0, 0, -1], thrust=250.0, lateral=0.1),
                         objective="worst_case")
     cell.robot.ik(cell.robot.fk(r.q))                # every winding: the job's candidates
+    from stiffpose.job.linear import linear_path      # the job's kernels: a linear move, move times
+    from stiffpose.job.timing import least_cost, limits_of, move_times
+    T = cell.robot.fk(r.q)
+    T[2, 3] += 0.01
+    linear_path(cell.robot, r.q, T)
+    lim = limits_of(cell.robot)
+    move_times(lim, r.q[None], np.zeros((1, cell.robot.n)))
+    least_cost(lim, r.q[None], np.zeros((1, cell.robot.n)), [0], [0], 1.0)
     return sorted(before - set(uncompiled()))
 
 

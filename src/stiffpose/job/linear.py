@@ -9,11 +9,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from stiffpose.frames import wrap_angle
+from stiffpose.kinematics.opw_solve import opw_branches
 
 #: TCP step of the interpolation [m]
 STEP = 0.002
 #: the largest joint change allowed between two steps [rad] (a larger one is a branch jump)
 MAX_JOINT_STEP = 0.05
+#: a value this close outside a joint limit is on it (the IK's :func:`~stiffpose.kinematics.solutions.wind_rows`)
+WIND_TOL = 1e-12
 
 
 @dataclass(frozen=True, eq=False)
@@ -54,28 +57,17 @@ def linear_paths(robot, Q_start, T_end, step: float = STEP) -> list[LinearPath]:
     K = len(Q0)
     if robot.opw is None:                        # numerical IK: each step from the previous one's solution
         return _followed(robot, Q0, T, s, L)
-    sols = robot.ik(T)                                                 # q (K, m, S, n), valid (K, m, S)
-    path = np.empty((K, m, Q0.shape[1]))
-    path[:, 0] = Q0
-    fail = np.full(K, -1)
+    from stiffpose.job.kernels import follow
+    x, ok = opw_branches(robot.chain, robot.opw, robot.opw_frames, robot.lower, robot.upper, T)   # (K, m, 8, n)
+    path, best, fail = np.empty((K, m, Q0.shape[1])), np.empty((K, m)), np.empty(K, np.int64)
+    follow(x, ok, np.ascontiguousarray(Q0), np.ascontiguousarray(robot.lower, float),
+           np.ascontiguousarray(robot.upper, float), WIND_TOL, MAX_JOINT_STEP, path, best, fail)
     why = [""] * K
-    # the largest joint change to each solution, one joint at a time on (K, S) planes (np.maximum across
-    # the joints: the values of the max over the last axis, without its slow reduction over 6 elements)
-    Qj, valid, rows = np.moveaxis(sols.q, -1, 0), sols.valid, np.arange(K)         # (n, K, m, S)
-    for i in range(1, m):
-        prev = path[:, i - 1]
-        jump = np.abs(Qj[0, :, i] - prev[:, 0, None])
-        for j in range(1, Qj.shape[0]):
-            np.maximum(jump, np.abs(Qj[j, :, i] - prev[:, j, None]), out=jump)       # (K, S)
-        jump = np.where(valid[:, i], jump, np.inf)
-        k = np.argmin(jump, axis=1)
-        best = jump[rows, k]
-        path[:, i] = sols.q[rows, i, k]
-        for c in np.flatnonzero((fail < 0) & ~(best <= MAX_JOINT_STEP)):
-            fail[c] = i
-            at = f"{s[i] * L[c] * 1e3:.1f} mm along the move"
-            why[c] = (f"no IK solution {at}" if not np.isfinite(best[c]) else
-                      f"the arm would change configuration {at} (joint step {best[c]:.3f} rad)")
+    for c in np.flatnonzero(fail >= 0):
+        i, b = fail[c], best[c, fail[c]]
+        at = f"{s[i] * L[c] * 1e3:.1f} mm along the move"
+        why[c] = (f"no IK solution {at}" if not np.isfinite(b) else
+                  f"the arm would change configuration {at} (joint step {b:.3f} rad)")
     return [LinearPath(True, path[c], float(L[c])) if fail[c] < 0 else
             LinearPath(False, path[c, :fail[c]], float(L[c]), why[c]) for c in range(K)]
 

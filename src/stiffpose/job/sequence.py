@@ -16,7 +16,7 @@ from stiffpose.job.exact import EXACT_MAX, exact_sequence
 from stiffpose.job.ladder import legs, order_ladder
 from stiffpose.job.order import SOLUTIONS, solve_order
 from stiffpose.job.pair_cache import PAIR_BYTES, PairCache
-from stiffpose.job.timing import MotionLimits, move_times
+from stiffpose.job.timing import MotionLimits, least_cost, move_times
 from stiffpose.planning.candidates import sample, screen
 from stiffpose.planning.search import free_postures
 
@@ -198,6 +198,16 @@ class MoveTables:
         E = self.times(a, b)
         return E + self.flip_cost * self.flips(a, b) if self.flip_cost else E
 
+    def least(self, a: int, b: int) -> float:
+        """``pair(a, b).min()`` [s] without computing the table when it is not kept
+        (:func:`~stiffpose.job.timing.least_cost`: the same value)."""
+        if (a, b) in self._pair or (b, a) in self._pair:
+            return float(self.pair(a, b).min())
+        ia, ib = np.flatnonzero(~self._mask(a)), np.flatnonzero(~self._mask(b))
+        ca, cb = self.cands[a], self.cands[b]
+        return least_cost(self.limits, ca.q[ia], cb.q[ib], np.asarray(ca.branch)[ia], np.asarray(cb.branch)[ib],
+                          self.flip_cost)
+
     def home_times(self, a: int) -> tuple[np.ndarray, np.ndarray]:
         to, back = self._home[a]
         if a in self.blocked:
@@ -243,7 +253,7 @@ class MoveTables:
             for a in range(N):
                 for b in np.argsort(C[a + 1, 1:])[:NEAR + 1]:
                     if b != a:
-                        C[a + 1, b + 1] = self.pair(a, int(b)).min()
+                        C[a + 1, b + 1] = self.least(a, int(b))
         else:
             self._last = (C, Q)
         return C

@@ -112,24 +112,40 @@ def _profile_constants(limits: MotionLimits) -> tuple:
     return 2.0 * Tv, v * Tv, v, (a / j) ** 2, a, a / j, 2.0 * a ** 3 / j ** 2, 2.0 * j
 
 
+def _joint_time(K: tuple, k: int, D: np.ndarray) -> np.ndarray:
+    """:func:`rest_to_rest` of joint ``k`` for the distances ``D`` (any shape; ``K``: its
+    :func:`_profile_constants`), the square-root and cube-root branches only where a move is shorter
+    than ``D_v`` / ``D_a`` (the same values bit for bit)."""
+    Tv2, Dv, v, aj2, a, aj, Da, j2 = K
+    T = Tv2[k] + (D - Dv[k]) / v[k]
+    short = np.flatnonzero(D < Dv[k])
+    if len(short):
+        d = D.ravel()[short]
+        t = np.sqrt(aj2[k] + 4.0 * d / a[k]) + aj[k]
+        tiny = d < Da[k]
+        if tiny.any():
+            t[tiny] = 4.0 * np.cbrt(d[tiny] / j2[k])
+        T.ravel()[short] = t
+    return T
+
+
 def _slowest_joint(K: tuple, Q0: np.ndarray, Q1: np.ndarray) -> np.ndarray:
     """``(A, B)``: per pair the largest over the joints of :func:`rest_to_rest` (``K``: its
     :func:`_profile_constants`), one joint at a time on ``(A, B)`` planes — every element the same
-    operations as :func:`rest_to_rest` on it, the square-root and cube-root branches only where a
-    move is shorter than ``D_v`` / ``D_a`` (the same values bit for bit)."""
-    Tv2, Dv, v, aj2, a, aj, Da, j2 = K
+    operations as :func:`rest_to_rest` on it (the same values bit for bit).  The numpy reference of
+    :func:`~stiffpose.job.kernels.slowest_joint`."""
     out = None
     for k in range(Q0.shape[1]):
-        D = np.abs(Q1[None, :, k] - Q0[:, None, k])
-        T = Tv2[k] + (D - Dv[k]) / v[k]
-        short = np.flatnonzero(D < Dv[k])
-        if len(short):
-            d = D.ravel()[short]
-            t = np.sqrt(aj2[k] + 4.0 * d / a[k]) + aj[k]
-            tiny = d < Da[k]
-            if tiny.any():
-                t[tiny] = 4.0 * np.cbrt(d[tiny] / j2[k])
-            T.ravel()[short] = t
+        T = _joint_time(K, k, np.abs(Q1[None, :, k] - Q0[:, None, k]))
+        out = T if out is None else np.maximum(out, T, out=out)
+    return out
+
+
+def _slowest_pairs(K: tuple, Q0: np.ndarray, Q1: np.ndarray) -> np.ndarray:
+    """``(F,)``: :func:`_slowest_joint` of the pairs ``Q0[f] → Q1[f]`` (``(F, n)`` each)."""
+    out = None
+    for k in range(Q0.shape[1]):
+        T = _joint_time(K, k, np.abs(Q1[:, k] - Q0[:, k]))
         out = T if out is None else np.maximum(out, T, out=out)
     return out
 
@@ -138,24 +154,59 @@ def move_times(limits: MotionLimits, Q0, Q1) -> np.ndarray:
     """Durations ``(A, B)`` [s] of every time-optimal synchronised rest-to-rest move from ``Q0 (A, n)`` to
     ``Q1 (B, n)``: the slowest joint's :func:`rest_to_rest` time (the others are stretched to arrive
     with it, as ruckig does; equal to ruckig's to round-off, tests/test_job.py) —
-    batched numpy for the order and ladder tables, ~10× faster than one ruckig call per pair, one joint
-    at a time (:func:`_slowest_joint`: the values of ``rest_to_rest(...).max(axis=-1)`` bit for bit,
-    tests/test_job_memory.py); in row blocks of :data:`BLOCK` elements (the values do not depend on the
-    blocks).
+    the compiled kernel :func:`~stiffpose.job.kernels.slowest_joint` for the order and ladder
+    tables, ~100× faster than one ruckig call per pair; the pairs whose slowest joint may be in the
+    jerk-limited branch (cube roots: numpy's) by :func:`_slowest_pairs` — the values of
+    ``rest_to_rest(...).max(axis=-1)`` bit for bit (tests/test_job_memory.py).
 
     >>> lim = MotionLimits([1.0, 1.0], [1.0, 1.0], [1e9, 1e9])
     >>> move_times(lim, [[0.0, 0.0]], [[2.0, 0.5], [0.0, 0.0]]).round(6)
     array([[3., 0.]])
     """
-    Q0, Q1 = np.atleast_2d(np.asarray(Q0, float)), np.atleast_2d(np.asarray(Q1, float))
+    from stiffpose.job.kernels import slowest_joint
+    Q0 = np.ascontiguousarray(np.atleast_2d(np.asarray(Q0, float)))
+    Q1 = np.ascontiguousarray(np.atleast_2d(np.asarray(Q1, float)))
     K = _profile_constants(limits)
-    rows = max(1, BLOCK // max(1, Q1.size))            # rows of Q0 per block: (rows, B) temporaries
-    if len(Q0) <= rows:
-        return _slowest_joint(K, Q0, Q1)
+    Tv2, Dv, v, aj2, a, aj, Da, j2 = K
+    cap = 4.0 * np.cbrt(Da / j2) * (1.0 + 1e-6)        # above every jerk-limited time of each joint
     out = np.empty((len(Q0), len(Q1)))
-    for i in range(0, len(Q0), rows):                   # elementwise: the same values as in one piece
-        out[i:i + rows] = _slowest_joint(K, Q0[i:i + rows], Q1)
+    if out.size and slowest_joint(np.ascontiguousarray(np.stack(K)), cap, Q0, Q1, out):
+        f = np.flatnonzero(out.ravel() < 0)
+        ia, ib = np.divmod(f, len(Q1))
+        for c in range(0, len(f), BLOCK):                # elementwise: the same values in any blocks
+            s = slice(c, c + BLOCK)
+            out.ravel()[f[s]] = _slowest_pairs(K, Q0[ia[s]], Q1[ib[s]])
     return out
+
+
+def least_cost(limits: MotionLimits, Q0, Q1, branch0, branch1, flip_cost: float = 0.0) -> float:
+    """``(move_times(limits, Q0, Q1) + flip_cost × (branch0[:, None] != branch1[None])).min()`` [s] (∞ for
+    no pairs) without the table: the compiled :func:`~stiffpose.job.kernels.least` stops a pair at
+    its first joint dearer than the least so far; the pairs it cannot settle without a cube root are
+    computed by :func:`_slowest_pairs` — the same value bit for bit.
+
+    >>> lim = MotionLimits([1.0, 1.0], [1.0, 1.0], [1e9, 1e9])
+    >>> round(least_cost(lim, [[0.0, 0.0]], [[2.0, 0.5], [0.0, 0.1]], [0], [1, 0], 5.0), 6)  # 3 s + a flip, or 0.1 rad
+    0.632456
+    """
+    from stiffpose.job.kernels import least
+    Q0 = np.ascontiguousarray(np.atleast_2d(np.asarray(Q0, float)))
+    Q1 = np.ascontiguousarray(np.atleast_2d(np.asarray(Q1, float)))
+    b0, b1 = np.ascontiguousarray(branch0, np.int64), np.ascontiguousarray(branch1, np.int64)
+    if not (len(Q0) and len(Q1)):
+        return np.inf
+    K = _profile_constants(limits)
+    cap = 4.0 * np.cbrt(K[6] / K[7]) * (1.0 + 1e-6)
+    left = np.empty(len(Q0) * len(Q1), np.int64)
+    best, m, nan = least(np.ascontiguousarray(np.stack(K)), cap, Q0, Q1, b0, b1, float(flip_cost), left)
+    if nan:
+        E = move_times(limits, Q0, Q1)
+        return float((E + flip_cost * (b0[:, None] != b1[None]) if flip_cost else E).min())
+    if m:
+        ia, ib = np.divmod(left[:m], len(Q1))
+        t = _slowest_pairs(K, Q0[ia], Q1[ib])
+        best = min(best, float((t + flip_cost * (b0[ia] != b1[ib]) if flip_cost else t).min()))
+    return float(best)
 
 
 def linear_speed(path, length, speed, velocity) -> float:

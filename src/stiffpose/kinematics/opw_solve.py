@@ -127,6 +127,20 @@ def opw_ik(chain: Chain, opw: OPWParameters, frames, lower, upper, T, verify: bo
                 (np.concatenate(rows), np.concatenate(branch), np.concatenate(per)), batch, True, "opw", verify)
 
 
+def opw_branches(chain: Chain, opw: OPWParameters, frames, lower, upper, T):
+    """The closed-form candidates of :func:`opw_ik` before their windings are expanded: ``θ (..., 8, 6)``
+    [rad] (any 2π winding) and ``ok (..., 8)`` — the values :func:`opw_ik` hands to
+    :func:`~stiffpose.kinematics.solutions.wind_rows`, from the same blocks of :data:`CHUNK` targets, so
+    a winding a caller computes from them with the kernel's expressions is :func:`opw_ik`'s row bit for
+    bit (the job's linear moves: :func:`stiffpose.job.linear.linear_paths`)."""
+    T2, batch = _targets(T)
+    lo, hi = np.ascontiguousarray(lower, float), np.ascontiguousarray(upper, float)
+    th, ok = np.empty((len(T2), 8, 6)), np.empty((len(T2), 8), dtype=bool)
+    for a in range(0, len(T2), CHUNK):
+        th[a:a + CHUNK], ok[a:a + CHUNK] = _opw_block(chain, opw, T2[a:a + CHUNK], frames, lo, hi)
+    return th.reshape(batch + (8, 6)), ok.reshape(batch + (8,))
+
+
 def opw_ik_candidates(chain: Chain, opw: OPWParameters, frames, lower, upper, T):
     """One in-limit representative per OPW branch (no winding expansion): the fast path
     for feasibility searches.

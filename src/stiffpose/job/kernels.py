@@ -1,0 +1,168 @@
+"""The job's compiled kernels (numba): the slowest joint's rest-to-rest time of every pair of postures
+(:func:`slowest_joint`, :func:`least`: the move tables, :func:`~stiffpose.job.timing.move_times`) and
+the IK followed along a linear move (:func:`follow`: :func:`~stiffpose.job.linear.linear_paths`).
+
+Move times.
+
+Each element gets the operations of :func:`~stiffpose.job.timing.rest_to_rest` in the same order —
+``D = |q_b − q_a|``, then the cruise ``2 T_v + (D − D_v) / v`` or the acceleration-limited
+``√((a/j)² + 4D/a) + a/j`` branch (additions, divisions and square roots: IEEE-exact, the same
+floats as numpy's) — and the maximum over the joints.  The jerk-limited branch ``4 ∛(D / 2j)``
+(``D < D_a``) is not computed here: numba's cube root is not numpy's to the last bit.  A joint in that
+branch stays below its ``cap`` (``4 ∛(D_a / 2j)`` from numpy, raised by 1e-6 relative: ``D / 2j`` is
+rounded monotonically and the cube root is accurate to an ulp), so where another joint is already
+slower than the cap the element is done; the rest are marked −1 for numpy to compute whole
+(:func:`~stiffpose.job.timing.move_times`).  The table is the numpy one's bit for bit
+(``tests/test_job_memory.py``), ~10× faster on the job's ~100 × 100 candidate tables."""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+
+#: 2π, as the IK's winding kernels write it
+TWO_PI = 2.0 * math.pi
+
+
+@nb.njit(cache=True, nogil=True)
+def slowest_joint(K, cap, Q0, Q1, out):
+    """``out (A, B)`` [s]: per pair the largest over the joints of the rest-to-rest time of
+    ``|Q1[b] − Q0[a]|``, or −1 where a joint in the jerk-limited branch might be the slowest (see the
+    module text); returns how many are −1.  ``K (8, n)``: the rows of
+    :func:`~stiffpose.job.timing._profile_constants` (``2 T_v``, ``D_v``, ``v``, ``(a/j)²``, ``a``,
+    ``a/j``, ``D_a``, ``2 j``); ``cap (n,)`` [s] above any jerk-limited time of each joint."""
+    A, n = Q0.shape
+    B = Q1.shape[0]
+    left = 0
+    for i in range(A):
+        for b in range(B):
+            worst = -1.0                              # the slowest joint outside the jerk-limited branch
+            tiny = -1.0                               # the largest cap of a joint inside it
+            nan = False
+            for k in range(n):
+                D = abs(Q1[b, k] - Q0[i, k])
+                if not D < K[1, k]:                   # cruise (a NaN too, as in numpy's test)
+                    T = K[0, k] + (D - K[1, k]) / K[2, k]
+                elif D < K[6, k]:
+                    tiny = max(tiny, cap[k])
+                    continue
+                else:
+                    T = math.sqrt(K[3, k] + 4.0 * D / K[4, k]) + K[5, k]
+                if T != T:
+                    nan = True
+                elif T > worst:
+                    worst = T
+            if nan:
+                out[i, b] = math.nan                  # numpy's maximum carries a NaN through
+            elif tiny > worst:
+                out[i, b] = -1.0
+                left += 1
+            else:
+                out[i, b] = worst
+    return left
+
+
+@nb.njit(cache=True, nogil=True)
+def least(K, cap, Q0, Q1, add0, add1, flip_cost, left):
+    """The least over the pairs ``(a, b)`` of ``slowest_joint + flip_cost`` where ``add0[a] != add1[b]``
+    (the branches: a configuration change costs ``flip_cost``) — without the table: a pair stops at the
+    first joint that makes it dearer than the least so far (its time is at least that joint's, and a
+    rounded sum is monotone).  The pairs that cannot be settled without a cube root (see the module
+    text) go into ``left`` as flat indices ``a·B + b``; returns ``(least of the others, how many
+    left, nan)`` — ``nan`` True when a pair's time is NaN (the caller then takes numpy's table)."""
+    A, n = Q0.shape
+    B = Q1.shape[0]
+    best = math.inf
+    m = 0
+    for i in range(A):
+        for b in range(B):
+            add = flip_cost if add0[i] != add1[b] else 0.0
+            worst = -1.0
+            tiny = -1.0
+            dear = False
+            for k in range(n):
+                D = abs(Q1[b, k] - Q0[i, k])
+                if not D < K[1, k]:
+                    T = K[0, k] + (D - K[1, k]) / K[2, k]
+                elif D < K[6, k]:
+                    tiny = max(tiny, cap[k])
+                    continue
+                else:
+                    T = math.sqrt(K[3, k] + 4.0 * D / K[4, k]) + K[5, k]
+                if T != T:
+                    return best, m, True
+                if T > worst:
+                    worst = T
+                    if worst + add > best:
+                        dear = True
+                        break
+            if dear:
+                continue
+            if tiny > worst:
+                left[m] = i * B + b
+                m += 1
+            elif worst + add < best:
+                best = worst + add
+    return best, m, False
+
+
+@nb.njit(cache=True, nogil=True)
+def follow(x, ok, Q0, lower, upper, tol, max_step, path, best, fail):
+    """Follow the IK along each linear move: ``x (K, m, 8, n)`` [rad] the closed-form candidates of its
+    ``m`` poses (:func:`~stiffpose.kinematics.opw_solve.opw_branches`) and ``ok (K, m, 8)``; from
+    ``Q0 (K, n)`` each step takes the in-limit winding of a branch whose largest joint change is least
+    (the first branch on a tie), into ``path (K, m, n)``, its change into ``best (K, m)``; a move
+    whose change exceeds ``max_step`` stops there (``fail[c]`` the step, else −1).
+
+    The same rows and the same choice as ``robot.ik``'s every winding
+    (:func:`~stiffpose.kinematics.opw_kernels.winding_rows`' expressions, ``lo + 2π w`` clipped onto the
+    limits) with the least ``max |q − prev|`` taken over them: a winding is a choice per joint, so the
+    largest change is least when each joint's is, and when that change is below π the joint's nearest
+    winding is its only one within it (two windings are 2π apart); a change ≥ π fails the move."""
+    K, m, S, n = x.shape
+    for c in range(K):
+        for j in range(n):
+            path[c, 0, j] = Q0[c, j]
+        best[c, 0] = 0.0
+        fail[c] = -1
+        for i in range(1, m):
+            top = math.inf
+            pick = -1
+            for s in range(S):
+                if not ok[c, i, s]:
+                    continue
+                jump = 0.0
+                for j in range(n):
+                    v = x[c, i, s, j]
+                    lo = v + TWO_PI * math.ceil((lower[j] - tol - v) / TWO_PI)
+                    cnt = math.floor((upper[j] + tol - lo) / TWO_PI) + 1.0
+                    if not cnt >= 1.0:
+                        jump = math.inf
+                        break
+                    d = math.inf
+                    for w in range(int(cnt)):
+                        y = min(max(lo + TWO_PI * w, lower[j]), upper[j])
+                        e = abs(y - path[c, i - 1, j])
+                        if e < d:
+                            d = e
+                    if d > jump:
+                        jump = d
+                if jump < top:
+                    top = jump
+                    pick = s
+            best[c, i] = top
+            if not top <= max_step:
+                fail[c] = i
+                break
+            for j in range(n):
+                v = x[c, i, pick, j]
+                lo = v + TWO_PI * math.ceil((lower[j] - tol - v) / TWO_PI)
+                cnt = math.floor((upper[j] + tol - lo) / TWO_PI) + 1.0
+                d = math.inf
+                for w in range(int(cnt)):
+                    y = min(max(lo + TWO_PI * w, lower[j]), upper[j])
+                    e = abs(y - path[c, i - 1, j])
+                    if e < d:
+                        d = e
+                        path[c, i, j] = y
