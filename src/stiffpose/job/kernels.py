@@ -2,16 +2,13 @@
 (:func:`slowest_joint`, :func:`least`: the move tables, :func:`~stiffpose.job.timing.move_times`) and
 the IK followed along a linear move (:func:`follow`: :func:`~stiffpose.job.linear.linear_paths`).
 
-Move times.
-
-Each element gets the operations of :func:`~stiffpose.job.timing.rest_to_rest` in the same order —
+Move times.  Each element gets the operations of :func:`~stiffpose.job.timing.rest_to_rest` in the same order —
 ``D = |q_b − q_a|``, then the cruise ``2 T_v + (D − D_v) / v`` or the acceleration-limited
 ``√((a/j)² + 4D/a) + a/j`` branch (additions, divisions and square roots: IEEE-exact, the same
 floats as numpy's) — and the maximum over the joints.  The jerk-limited branch ``4 ∛(D / 2j)``
-(``D < D_a``) is not computed here: numba's cube root is not numpy's to the last bit.  A joint in that
-branch stays below its ``cap`` (``4 ∛(D_a / 2j)`` from numpy, raised by 1e-6 relative: ``D / 2j`` is
-rounded monotonically and the cube root is accurate to an ulp), so where another joint is already
-slower than the cap the element is done; the rest are marked −1 for numpy to compute whole
+(``D < D_a``) is numpy's alone: numba's cube root differs from it by an ulp at times.  It bounds the
+joint here (numba's value raised or lowered by 1e-9 relative), so where another joint is already
+slower than that bound the element is done; the rest are left for numpy to compute whole
 (:func:`~stiffpose.job.timing.move_times`).  The table is the numpy one's bit for bit
 (``tests/test_job_memory.py``), ~10× faster on the job's ~100 × 100 candidate tables."""
 
@@ -20,32 +17,33 @@ from __future__ import annotations
 import math
 
 import numba as nb
+import numpy as np
 
 #: 2π, as the IK's winding kernels write it
 TWO_PI = 2.0 * math.pi
 
 
 @nb.njit(cache=True, nogil=True)
-def slowest_joint(K, cap, Q0, Q1, out):
+def slowest_joint(K, Q0, Q1, out):
     """``out (A, B)`` [s]: per pair the largest over the joints of the rest-to-rest time of
     ``|Q1[b] − Q0[a]|``, or −1 where a joint in the jerk-limited branch might be the slowest (see the
     module text); returns how many are −1.  ``K (8, n)``: the rows of
     :func:`~stiffpose.job.timing._profile_constants` (``2 T_v``, ``D_v``, ``v``, ``(a/j)²``, ``a``,
-    ``a/j``, ``D_a``, ``2 j``); ``cap (n,)`` [s] above any jerk-limited time of each joint."""
+    ``a/j``, ``D_a``, ``2 j``)."""
     A, n = Q0.shape
     B = Q1.shape[0]
     left = 0
     for i in range(A):
         for b in range(B):
             worst = -1.0                              # the slowest joint outside the jerk-limited branch
-            tiny = -1.0                               # the largest cap of a joint inside it
+            tiny = -1.0                               # above the slowest jerk-limited one
             nan = False
             for k in range(n):
                 D = abs(Q1[b, k] - Q0[i, k])
                 if not D < K[1, k]:                   # cruise (a NaN too, as in numpy's test)
                     T = K[0, k] + (D - K[1, k]) / K[2, k]
                 elif D < K[6, k]:
-                    tiny = max(tiny, cap[k])
+                    tiny = max(tiny, 4.0 * np.cbrt(D / K[7, k]) * (1.0 + 1e-9))
                     continue
                 else:
                     T = math.sqrt(K[3, k] + 4.0 * D / K[4, k]) + K[5, k]
@@ -64,13 +62,15 @@ def slowest_joint(K, cap, Q0, Q1, out):
 
 
 @nb.njit(cache=True, nogil=True)
-def least(K, cap, Q0, Q1, add0, add1, flip_cost, left):
+def least(K, Q0, Q1, add0, add1, flip_cost, left, X):
     """The least over the pairs ``(a, b)`` of ``slowest_joint + flip_cost`` where ``add0[a] != add1[b]``
     (the branches: a configuration change costs ``flip_cost``) — without the table: a pair stops at the
     first joint that makes it dearer than the least so far (its time is at least that joint's, and a
-    rounded sum is monotone).  The pairs that cannot be settled without a cube root (see the module
-    text) go into ``left`` as flat indices ``a·B + b``; returns ``(least of the others, how many
-    left, nan)`` — ``nan`` True when a pair's time is NaN (the caller then takes numpy's table)."""
+    rounded sum is monotone).  A jerk-limited joint is bounded by numba's cube root within 1e-9 relative
+    (numpy's is within an ulp of it); a pair whose slowest joint may be one of those is left to numpy:
+    its flat index ``a·B + b`` into ``left``, its other joints' slowest time (−1: none) into ``X[m, 0]``
+    and each joint's ``D / 2j`` (−1: not jerk-limited) into ``X[m, 1:]``.  Returns ``(least of the
+    others, how many left, nan)`` — ``nan`` True when a pair's time is NaN (numpy's table then)."""
     A, n = Q0.shape
     B = Q1.shape[0]
     best = math.inf
@@ -78,15 +78,24 @@ def least(K, cap, Q0, Q1, add0, add1, flip_cost, left):
     for i in range(A):
         for b in range(B):
             add = flip_cost if add0[i] != add1[b] else 0.0
-            worst = -1.0
-            tiny = -1.0
+            worst = -1.0                              # the slowest joint outside the jerk-limited branch
+            hi = -1.0                                 # bounds on the slowest jerk-limited one
+            lo = -1.0
             dear = False
             for k in range(n):
                 D = abs(Q1[b, k] - Q0[i, k])
+                X[m, k + 1] = -1.0
                 if not D < K[1, k]:
                     T = K[0, k] + (D - K[1, k]) / K[2, k]
                 elif D < K[6, k]:
-                    tiny = max(tiny, cap[k])
+                    x = D / K[7, k]
+                    X[m, k + 1] = x
+                    t = 4.0 * np.cbrt(x)
+                    hi = max(hi, t * (1.0 + 1e-9))
+                    lo = max(lo, t * (1.0 - 1e-9))
+                    if lo + add > best:
+                        dear = True
+                        break
                     continue
                 else:
                     T = math.sqrt(K[3, k] + 4.0 * D / K[4, k]) + K[5, k]
@@ -99,8 +108,9 @@ def least(K, cap, Q0, Q1, add0, add1, flip_cost, left):
                         break
             if dear:
                 continue
-            if tiny > worst:
+            if hi > worst:
                 left[m] = i * B + b
+                X[m, 0] = worst
                 m += 1
             elif worst + add < best:
                 best = worst + add

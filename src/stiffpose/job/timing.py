@@ -167,10 +167,8 @@ def move_times(limits: MotionLimits, Q0, Q1) -> np.ndarray:
     Q0 = np.ascontiguousarray(np.atleast_2d(np.asarray(Q0, float)))
     Q1 = np.ascontiguousarray(np.atleast_2d(np.asarray(Q1, float)))
     K = _profile_constants(limits)
-    Tv2, Dv, v, aj2, a, aj, Da, j2 = K
-    cap = 4.0 * np.cbrt(Da / j2) * (1.0 + 1e-6)        # above every jerk-limited time of each joint
     out = np.empty((len(Q0), len(Q1)))
-    if out.size and slowest_joint(np.ascontiguousarray(np.stack(K)), cap, Q0, Q1, out):
+    if out.size and slowest_joint(np.ascontiguousarray(np.stack(K)), Q0, Q1, out):
         f = np.flatnonzero(out.ravel() < 0)
         ia, ib = np.divmod(f, len(Q1))
         for c in range(0, len(f), BLOCK):                # elementwise: the same values in any blocks
@@ -182,8 +180,8 @@ def move_times(limits: MotionLimits, Q0, Q1) -> np.ndarray:
 def least_cost(limits: MotionLimits, Q0, Q1, branch0, branch1, flip_cost: float = 0.0) -> float:
     """``(move_times(limits, Q0, Q1) + flip_cost × (branch0[:, None] != branch1[None])).min()`` [s] (∞ for
     no pairs) without the table: the compiled :func:`~stiffpose.job.kernels.least` stops a pair at
-    its first joint dearer than the least so far; the pairs it cannot settle without a cube root are
-    computed by :func:`_slowest_pairs` — the same value bit for bit.
+    its first joint dearer than the least so far; the pairs it cannot settle without numpy's cube root
+    get it here — the same value bit for bit.
 
     >>> lim = MotionLimits([1.0, 1.0], [1.0, 1.0], [1e9, 1e9])
     >>> round(least_cost(lim, [[0.0, 0.0]], [[2.0, 0.5], [0.0, 0.1]], [0], [1, 0], 5.0), 6)  # 3 s + a flip, or 0.1 rad
@@ -196,15 +194,14 @@ def least_cost(limits: MotionLimits, Q0, Q1, branch0, branch1, flip_cost: float 
     if not (len(Q0) and len(Q1)):
         return np.inf
     K = _profile_constants(limits)
-    cap = 4.0 * np.cbrt(K[6] / K[7]) * (1.0 + 1e-6)
-    left = np.empty(len(Q0) * len(Q1), np.int64)
-    best, m, nan = least(np.ascontiguousarray(np.stack(K)), cap, Q0, Q1, b0, b1, float(flip_cost), left)
+    left, X = np.empty(len(Q0) * len(Q1), np.int64), np.empty((len(Q0) * len(Q1), Q0.shape[1] + 1))
+    best, m, nan = least(np.ascontiguousarray(np.stack(K)), Q0, Q1, b0, b1, float(flip_cost), left, X)
     if nan:
         E = move_times(limits, Q0, Q1)
         return float((E + flip_cost * (b0[:, None] != b1[None]) if flip_cost else E).min())
-    if m:
+    if m:                                  # numpy's cube roots: 4 ∛(D / 2j), as rest_to_rest writes it
+        t = np.maximum(X[:m, 0], (4.0 * np.cbrt(X[:m, 1:])).max(axis=1))
         ia, ib = np.divmod(left[:m], len(Q1))
-        t = _slowest_pairs(K, Q0[ia], Q1[ib])
         best = min(best, float((t + flip_cost * (b0[ia] != b1[ib]) if flip_cost else t).min()))
     return float(best)
 
