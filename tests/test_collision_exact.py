@@ -151,3 +151,27 @@ def test_self_pair_sphere_bounds_are_the_norm_of_the_centres_to_the_bit():
     want = np.minimum.reduceat(np.linalg.norm(C[:, cs._sa] - C[:, cs._sb], axis=-1) - cs._rad[cs._sa]
                                - cs._rad[cs._sb], cs._sseg, axis=1)
     assert ls.shape == (600, len(cs.self_pairs)) and ls.tobytes() == want.tobytes()
+
+
+def test_obstacle_sphere_bounds_are_the_numpy_box_gaps_to_the_bit():
+    """The obstacle pairs' sphere bounds (compiled: collision.sphere_kernels) are, bit for bit, the numpy
+    expressions written out — each sphere centre in the box's frame ``(c − t) @ R``, the gap
+    ``max(|·| − h, 0)``, ``√(einsum(g, g)) − r``, the least over each body's spheres — at 600 postures of
+    the drill job's cell (its drill as a body), one box turned 0.4 rad off the world's axes added."""
+    from stiffpose.scenario import Geometry
+    prob = sp.load_problem("drill_job")
+    T = np.eye(4)
+    T[:3, :3] = [[np.cos(0.4), -np.sin(0.4), 0.0], [np.sin(0.4), np.cos(0.4), 0.0], [0.0, 0.0, 1.0]]
+    T[:3, 3] = [0.9, 0.2, 0.6]
+    cs = prob.scenario.moving().collision().with_obstacles([Geometry("turned", T, size=np.array([0.2, 0.3, 0.1]))])
+    assert cs._box_turned.tolist() == [False] * (len(cs._boxes) - 1) + [True]
+    rng = np.random.default_rng(12)
+    q = np.asarray(prob.home, float) + rng.normal(0.0, 1.0, (600, 6)) * rng.choice([0.05, 0.5, 2.0], (600, 1))
+    lo, _ = cs.lower_bounds(q)
+    C = cs.spheres(cs.body_poses(q))[0]
+    X, d = C.reshape(-1, 3), np.full((600, len(cs._rad), len(cs.static)), np.inf)
+    for b, j in enumerate(cs._boxes):
+        gap = np.maximum(np.abs((X - cs._box_t[b]) @ cs._box_R[b]) - cs._box_h[b], 0.0)
+        d[:, :, j] = np.sqrt(np.einsum("ij,ij->i", gap, gap)).reshape(600, -1) - cs._rad[None, :]
+    want = np.minimum.reduceat(d, cs._seg, axis=1)[:, cs._pair_o[:, 0], cs._pair_o[:, 1]]
+    assert lo.shape == (600, len(cs.obstacle_pairs)) and lo.tobytes() == want.tobytes()

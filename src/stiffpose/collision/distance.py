@@ -12,13 +12,19 @@ import numpy as np
 HULL_SLACK = 1e-3
 
 
-def pair_bound(cs, poses, k: int, static: bool, threshold: float) -> float:
+def pair_bound(cs, poses, k: int, static: bool, threshold: float, objs=None) -> float:
     """A lower bound [m] on the distance of obstacle pair ``k`` (``static``) or self pair ``k`` with the
     bodies at ``poses (B, 4, 4)``: the convex hulls' distance when it reaches ``threshold``, else the
-    exact meshes' distance (0 for contact)."""
+    exact meshes' distance (0 for contact).  ``objs``: a dict, kind → the FCL objects of these poses
+    (:meth:`~stiffpose.collision.scene.CollisionScene.objects`), filled here and kept by the caller to
+    measure more pairs of the same poses without building their bodies' objects again."""
     i, j = (cs.obstacle_pairs if static else cs.self_pairs)[k]
+    objs = {} if objs is None else objs
     for kind in ("hull", "exact"):
-        d = cs.pair_distance(i, j, static, poses, cs.objects(poses, kind), kind)
+        o = objs.get(kind)
+        if o is None:
+            o = objs[kind] = cs.objects(poses, kind)
+        d = cs.pair_distance(i, j, static, poses, o, kind)
         if kind == "hull" and d - HULL_SLACK >= threshold and d > 0:
             return d - HULL_SLACK
     return d

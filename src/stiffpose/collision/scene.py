@@ -113,6 +113,7 @@ class CollisionScene:
         self._box_R = np.stack([self.static[j].T_local[:3, :3] for j in boxes]) if boxes else np.zeros((0, 3, 3))
         self._box_t = np.stack([self.static[j].T_local[:3, 3] for j in boxes]) if boxes else np.zeros((0, 3))
         self._box_h = np.stack([self.static[j].box_half for j in boxes]) if boxes else np.zeros((0, 3))
+        self._box_turned = np.array([not np.all(np.isin(r, (-1.0, 0.0, 1.0))) for r in self._box_R], bool)
         self._pair_o = np.array(self.obstacle_pairs, dtype=int).reshape(-1, 2)
 
     # ------------------------------------------------------------------ poses
@@ -186,25 +187,22 @@ class CollisionScene:
             return np.zeros((n, 0)), np.zeros((n, 0))
         P = self.body_poses(q) if poses is None else poses              # (N, B, 4, 4)
         N, B = P.shape[:2]
-        C = self.spheres(P)[0]                                           # (N, K, 3)
-        # every sphere against every static body → per (body, static) minimum
-        S = len(self.static)
-        d_sph = np.full((N, len(self._rad), S), np.inf)
+        C = np.ascontiguousarray(self.spheres(P)[0])                     # (N, K, 3)
+        # every body's spheres against every static body → per (body, static) minimum (boxes compiled)
+        from stiffpose.collision.sphere_kernels import box_bounds, pair_gaps
+        per_body = np.empty((N, B, len(self.static)))                    # (N, B, S)
         if self._boxes:
-            X = C.reshape(-1, 3)                                         # the centres in each box's frame
-            for b, j in enumerate(self._boxes):
-                gap = np.maximum(np.abs((X - self._box_t[b]) @ self._box_R[b]) - self._box_h[b], 0.0)
-                d_sph[:, :, j] = np.sqrt(np.einsum("ij,ij->i", gap, gap)).reshape(N, -1) - self._rad[None, :]
+            box_bounds(self, C, per_body)
         for j, s in enumerate(self.static):
             if s.box_half is None:
                 dc = np.linalg.norm(C[:, :, None, :] - self._sc[j].T[None, None], axis=-1)
-                d_sph[:, :, j] = (dc - s.radii[None, None, :]).min(axis=2) - self._rad[None, :]
-        per_body = np.minimum.reduceat(d_sph, self._seg, axis=1)           # (N, B, S)
+                d = (dc - s.radii[None, None, :]).min(axis=2) - self._rad[None, :]
+                per_body[:, :, j] = np.minimum.reduceat(d, self._seg, axis=1)
         lb_o = per_body[:, self._pair_o[:, 0], self._pair_o[:, 1]] if len(self._pair_o) else np.zeros((N, 0))
-        # self pairs: sphere–sphere distances of the listed pairs, reduced per pair
+        # self pairs: the least sphere–sphere gap of each listed pair
+        lb_s = np.empty((N, len(self._sseg)))
         if len(self._sa):
-            dc = distance.sphere_gaps(C, self._rad, self._sa, self._sb)
-            lb_s = np.minimum.reduceat(dc, self._sseg, axis=1)
+            pair_gaps(C, self._rad, self._sa, self._sb, self._sseg, lb_s)
         else:
             lb_s = np.zeros((N, 0))
         return lb_o, lb_s
@@ -306,11 +304,12 @@ class CollisionScene:
         from stiffpose.collision.boxes import points_box
         return float(points_box(a.vertices, np.ascontiguousarray(poses[i], float), s.T_local, s.box_half, below))
 
-    def pair_bound(self, poses, k: int, static: bool, threshold: float) -> float:
+    def pair_bound(self, poses, k: int, static: bool, threshold: float, objs=None) -> float:
         """A lower bound [m] on the distance of obstacle pair ``k`` (``static``) or self pair ``k`` with the
         bodies at ``poses (B, 4, 4)``: the convex hulls' distance when it reaches ``threshold``, else the
-        exact meshes' distance (0 for contact) (:func:`stiffpose.collision.distance.pair_bound`)."""
-        return distance.pair_bound(self, poses, k, static, threshold)
+        exact meshes' distance (0 for contact); ``objs`` the poses' FCL objects by kind, kept between
+        calls (:func:`stiffpose.collision.distance.pair_bound`)."""
+        return distance.pair_bound(self, poses, k, static, threshold, objs)
 
     def report(self, q) -> ClearanceReport:
         """Exact clearance and self-distance of posture ``q (6,)``

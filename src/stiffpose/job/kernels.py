@@ -6,10 +6,10 @@ Move times.  Each element gets the operations of :func:`~stiffpose.job.timing.re
 ``D = |q_b − q_a|``, then the cruise ``2 T_v + (D − D_v) / v`` or the acceleration-limited
 ``√((a/j)² + 4D/a) + a/j`` branch (additions, divisions and square roots: IEEE-exact, the same
 floats as numpy's) — and the maximum over the joints.  The jerk-limited branch ``4 ∛(D / 2j)``
-(``D < D_a``) is numpy's alone: numba's cube root differs from it by an ulp at times.  It bounds the
-joint here (numba's value raised or lowered by 1e-9 relative), so where another joint is already
-slower than that bound the element is done; the rest are left for numpy to compute whole
-(:func:`~stiffpose.job.timing.move_times`).  The table is the numpy one's bit for bit
+(``D < D_a``) is numpy's alone: numba's cube root differs from it by an ulp at times.  Such a joint
+is bounded here — by its time at ``D_a`` (from numpy, raised by 1e-6), else by numba's value raised or
+lowered by 1e-9 relative — so where another joint is already slower than that bound the element is
+done; the rest are left for numpy to compute whole (:func:`~stiffpose.job.timing.move_times`).  The table is the numpy one's bit for bit
 (``tests/test_job_memory.py``), ~10× faster on the job's ~100 × 100 candidate tables."""
 
 from __future__ import annotations
@@ -23,37 +23,65 @@ import numpy as np
 TWO_PI = 2.0 * math.pi
 
 
+@nb.njit(cache=True, nogil=True, inline="always")
+def _joints(K, q0, q1, x, add=0.0, best=math.inf):
+    """One pair's joints outside the jerk-limited branch: ``(slowest time (−1: none), nan)``; each
+    jerk-limited joint's ``D / 2j`` into ``x`` (−1 for the others).  Stops at the first joint whose
+    time plus ``add`` is above ``best`` (then ``x`` is partial)."""
+    worst = -1.0
+    nan = False
+    for k in range(len(q0)):
+        D = abs(q1[k] - q0[k])
+        x[k] = -1.0
+        if not D < K[1, k]:                           # cruise (a NaN too, as in numpy's test)
+            T = K[0, k] + (D - K[1, k]) / K[2, k]
+        elif D < K[6, k]:
+            x[k] = D / K[7, k]
+            continue
+        else:
+            T = math.sqrt(K[3, k] + 4.0 * D / K[4, k]) + K[5, k]
+        if T != T:
+            nan = True
+        elif T > worst:
+            worst = T
+            if worst + add > best:
+                break
+    return worst, nan
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _jerk_bounds(x, cap, worst):
+    """Bounds ``(lo, hi)`` on the slowest jerk-limited joint of a pair (``x``: :func:`_joints`) that
+    might beat ``worst``: numba's ``4 ∛x`` lowered and raised by 1e-9 (numpy's is within an ulp of
+    it), skipped for a joint whose ``cap`` (its time at ``D_a``) is not above ``worst``; (−1, −1): none."""
+    lo, hi = -1.0, -1.0
+    for k in range(len(x)):
+        if x[k] >= 0.0 and cap[k] > worst:
+            t = 4.0 * np.cbrt(x[k])
+            lo = max(lo, t * (1.0 - 1e-9))
+            hi = max(hi, t * (1.0 + 1e-9))
+    return lo, hi
+
+
 @nb.njit(cache=True, nogil=True)
-def slowest_joint(K, Q0, Q1, out):
+def slowest_joint(K, cap, Q0, Q1, out):
     """``out (A, B)`` [s]: per pair the largest over the joints of the rest-to-rest time of
     ``|Q1[b] − Q0[a]|``, or −1 where a joint in the jerk-limited branch might be the slowest (see the
     module text); returns how many are −1.  ``K (8, n)``: the rows of
     :func:`~stiffpose.job.timing._profile_constants` (``2 T_v``, ``D_v``, ``v``, ``(a/j)²``, ``a``,
-    ``a/j``, ``D_a``, ``2 j``)."""
+    ``a/j``, ``D_a``, ``2 j``); ``cap (n,)`` [s] each joint's time at ``D_a``, raised by 1e-6."""
     A, n = Q0.shape
     B = Q1.shape[0]
+    x = np.empty(n)
     left = 0
     for i in range(A):
         for b in range(B):
-            worst = -1.0                              # the slowest joint outside the jerk-limited branch
-            tiny = -1.0                               # above the slowest jerk-limited one
-            nan = False
-            for k in range(n):
-                D = abs(Q1[b, k] - Q0[i, k])
-                if not D < K[1, k]:                   # cruise (a NaN too, as in numpy's test)
-                    T = K[0, k] + (D - K[1, k]) / K[2, k]
-                elif D < K[6, k]:
-                    tiny = max(tiny, 4.0 * np.cbrt(D / K[7, k]) * (1.0 + 1e-9))
-                    continue
-                else:
-                    T = math.sqrt(K[3, k] + 4.0 * D / K[4, k]) + K[5, k]
-                if T != T:
-                    nan = True
-                elif T > worst:
-                    worst = T
+            worst, nan = _joints(K, Q0[i], Q1[b], x)
             if nan:
                 out[i, b] = math.nan                  # numpy's maximum carries a NaN through
-            elif tiny > worst:
+                continue
+            lo, hi = _jerk_bounds(x, cap, worst)
+            if hi > worst:
                 out[i, b] = -1.0
                 left += 1
             else:
@@ -62,15 +90,14 @@ def slowest_joint(K, Q0, Q1, out):
 
 
 @nb.njit(cache=True, nogil=True)
-def least(K, Q0, Q1, add0, add1, flip_cost, left, X):
+def least(K, cap, Q0, Q1, add0, add1, flip_cost, left, X):
     """The least over the pairs ``(a, b)`` of ``slowest_joint + flip_cost`` where ``add0[a] != add1[b]``
-    (the branches: a configuration change costs ``flip_cost``) — without the table: a pair stops at the
-    first joint that makes it dearer than the least so far (its time is at least that joint's, and a
-    rounded sum is monotone).  A jerk-limited joint is bounded by numba's cube root within 1e-9 relative
-    (numpy's is within an ulp of it); a pair whose slowest joint may be one of those is left to numpy:
-    its flat index ``a·B + b`` into ``left``, its other joints' slowest time (−1: none) into ``X[m, 0]``
-    and each joint's ``D / 2j`` (−1: not jerk-limited) into ``X[m, 1:]``.  Returns ``(least of the
-    others, how many left, nan)`` — ``nan`` True when a pair's time is NaN (numpy's table then)."""
+    (the branches: a configuration change costs ``flip_cost``) — without the table: a pair dearer than
+    the least so far is passed over (its time is at least its slowest joint's, and a rounded sum is
+    monotone).  A pair whose slowest joint may be a jerk-limited one is left to numpy: its flat index
+    ``a·B + b`` into ``left``, its other joints' slowest time (−1: none) into ``X[m, 0]`` and each
+    joint's ``D / 2j`` (−1: not jerk-limited) into ``X[m, 1:]``.  Returns ``(least of the others, how
+    many left, nan)`` — ``nan`` True when a pair's time is NaN (numpy's table then)."""
     A, n = Q0.shape
     B = Q1.shape[0]
     best = math.inf
@@ -78,35 +105,15 @@ def least(K, Q0, Q1, add0, add1, flip_cost, left, X):
     for i in range(A):
         for b in range(B):
             add = flip_cost if add0[i] != add1[b] else 0.0
-            worst = -1.0                              # the slowest joint outside the jerk-limited branch
-            hi = -1.0                                 # bounds on the slowest jerk-limited one
-            lo = -1.0
-            dear = False
-            for k in range(n):
-                D = abs(Q1[b, k] - Q0[i, k])
-                X[m, k + 1] = -1.0
-                if not D < K[1, k]:
-                    T = K[0, k] + (D - K[1, k]) / K[2, k]
-                elif D < K[6, k]:
-                    x = D / K[7, k]
-                    X[m, k + 1] = x
-                    t = 4.0 * np.cbrt(x)
-                    hi = max(hi, t * (1.0 + 1e-9))
-                    lo = max(lo, t * (1.0 - 1e-9))
-                    if lo + add > best:
-                        dear = True
-                        break
-                    continue
-                else:
-                    T = math.sqrt(K[3, k] + 4.0 * D / K[4, k]) + K[5, k]
-                if T != T:
-                    return best, m, True
-                if T > worst:
-                    worst = T
-                    if worst + add > best:
-                        dear = True
-                        break
-            if dear:
+            if add > best:                            # every time is ≥ 0: the sum is ≥ add
+                continue
+            worst, nan = _joints(K, Q0[i], Q1[b], X[m, 1:], add, best)
+            if nan:
+                return best, m, True
+            if worst + add > best:
+                continue
+            lo, hi = _jerk_bounds(X[m, 1:], cap, worst)
+            if lo + add > best:
                 continue
             if hi > worst:
                 left[m] = i * B + b

@@ -35,7 +35,11 @@ class MoveCheck:
 def samples_needed(scene, q0, q1, rho=None) -> int:
     """Samples of the segment so that no body point moves more than half the clearance between two."""
     rho = scene.collision().sweep_radii() if rho is None else rho
-    travel = float(np.abs(np.asarray(q1, float) - np.asarray(q0, float)) @ rho)
+    return _needed(scene, float(np.abs(np.asarray(q1, float) - np.asarray(q0, float)) @ rho))
+
+
+def _needed(scene, travel: float) -> int:
+    """:func:`samples_needed` of a segment whose bound on any body point's travel is ``travel`` [m]."""
     half = max(scene.clearance, 1e-3) / 2                     # a 0 clearance still gets 0.5 mm steps
     return max(MIN_SAMPLES, int(np.ceil(travel / half)) + 1)
 
@@ -46,11 +50,16 @@ def densify(scene, Q, rho=None) -> tuple[np.ndarray, float]:
     cs = scene.collision()
     rho = cs.sweep_radii() if rho is None else rho
     Q = np.atleast_2d(np.asarray(Q, float))
-    out, step = [Q[:1]], 0.0
+    out, step, frac = [Q[:1]], 0.0, {}
     for a, b in zip(Q[:-1], Q[1:]):
-        k = samples_needed(scene, a, b, rho) - 1
-        out.append(a + np.linspace(0.0, 1.0, k + 1)[1:, None] * (b - a))
-        step = max(step, float(np.abs(b - a) @ rho) / k)
+        dq = b - a
+        travel = float(np.abs(dq) @ rho)
+        k = _needed(scene, travel) - 1
+        f = frac.get(k)
+        if f is None:                             # the segments of a path mostly share their k
+            f = frac[k] = np.linspace(0.0, 1.0, k + 1)[1:, None]
+        out.append(a + f * dq)
+        step = max(step, travel / k)
     return np.concatenate(out), step
 
 
@@ -76,7 +85,7 @@ def _first_blocked(cs, S, rho):
     """``(index, pair)`` of the first sample of ``S (m, n)`` not proven clear (``(m, ())`` when all are)."""
     lo, ls = cs.lower_bounds(S)
     travel = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(S, axis=0)) @ rho)])
-    poses = None
+    poses, objs = None, {}                          # sample → its bodies' FCL objects by kind, built once
     first, who = len(S), ()
     for static, B, thr, f in ((True, lo, cs.clearance, 1.0), (False, ls, 0.0, 2.0)):
         fail = ~((B >= thr) & (B > 0))                                   # samples the spheres do not clear
@@ -85,7 +94,7 @@ def _first_blocked(cs, S, rho):
             i = int(todo[0])
             while i < first:
                 poses = cs.body_poses(S) if poses is None else poses
-                d = cs.pair_bound(poses[i], int(k), static, thr)
+                d = cs.pair_bound(poses[i], int(k), static, thr, objs.setdefault(i, {}))
                 if not (d >= thr and d > 0):
                     a, b = (cs.obstacle_pairs if static else cs.self_pairs)[k]
                     first, who = i, (cs.bodies[a].name, (cs.static if static else cs.bodies)[b].name)

@@ -129,6 +129,12 @@ def _joint_time(K: tuple, k: int, D: np.ndarray) -> np.ndarray:
     return T
 
 
+def _jerk_caps(K: tuple) -> np.ndarray:
+    """``(n,)`` [s]: above each joint's every jerk-limited time — numpy's ``4 ∛(D_a / 2j)`` raised by
+    1e-6 (``D / 2j`` rounds monotonically, the cube root is within an ulp)."""
+    return 4.0 * np.cbrt(K[6] / K[7]) * (1.0 + 1e-6)
+
+
 def _slowest_joint(K: tuple, Q0: np.ndarray, Q1: np.ndarray) -> np.ndarray:
     """``(A, B)``: per pair the largest over the joints of :func:`rest_to_rest` (``K``: its
     :func:`_profile_constants`), one joint at a time on ``(A, B)`` planes — every element the same
@@ -168,7 +174,7 @@ def move_times(limits: MotionLimits, Q0, Q1) -> np.ndarray:
     Q1 = np.ascontiguousarray(np.atleast_2d(np.asarray(Q1, float)))
     K = _profile_constants(limits)
     out = np.empty((len(Q0), len(Q1)))
-    if out.size and slowest_joint(np.ascontiguousarray(np.stack(K)), Q0, Q1, out):
+    if out.size and slowest_joint(np.ascontiguousarray(np.stack(K)), _jerk_caps(K), Q0, Q1, out):
         f = np.flatnonzero(out.ravel() < 0)
         ia, ib = np.divmod(f, len(Q1))
         for c in range(0, len(f), BLOCK):                # elementwise: the same values in any blocks
@@ -195,8 +201,8 @@ def least_cost(limits: MotionLimits, Q0, Q1, branch0, branch1, flip_cost: float 
         return np.inf
     K = _profile_constants(limits)
     left, X = np.empty(len(Q0) * len(Q1), np.int64), np.empty((len(Q0) * len(Q1), Q0.shape[1] + 1))
-    best, m, nan = least(np.ascontiguousarray(np.stack(K)), Q0, Q1, b0, b1, float(flip_cost), left, X)
-    if nan:
+    best, m, nan = least(np.ascontiguousarray(np.stack(K)), _jerk_caps(K), Q0, Q1, b0, b1, float(flip_cost), left, X)
+    if nan or not (np.isfinite(Q0).all() and np.isfinite(Q1).all()):    # a NaN the kernel may not reach
         E = move_times(limits, Q0, Q1)
         return float((E + flip_cost * (b0[:, None] != b1[None]) if flip_cost else E).min())
     if m:                                  # numpy's cube roots: 4 ∛(D / 2j), as rest_to_rest writes it
