@@ -187,9 +187,10 @@ class CollisionScene:
             return np.zeros((n, 0)), np.zeros((n, 0))
         P = self.body_poses(q) if poses is None else poses              # (N, B, 4, 4)
         N, B = P.shape[:2]
-        C = np.ascontiguousarray(self.spheres(P)[0])                     # (N, K, 3)
         # every body's spheres against every static body → per (body, static) minimum (boxes compiled)
-        from stiffpose.collision.sphere_kernels import box_bounds, pair_gaps
+        from stiffpose.collision.sphere_kernels import box_bounds, centres, pair_gaps
+        C = np.empty((N, len(self._rad), 3))                             # spheres(P)'s centres, compiled
+        centres(np.ascontiguousarray(P, float), self._owner, self._loc, C)
         per_body = np.empty((N, B, len(self.static)))                    # (N, B, S)
         if self._boxes:
             box_bounds(self, C, per_body)

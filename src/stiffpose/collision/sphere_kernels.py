@@ -1,5 +1,5 @@
 """The sphere bounds of :meth:`~stiffpose.collision.scene.CollisionScene.lower_bounds` compiled with
-numba: each body's least sphere gap to each static box, and each self pair's least sphere–sphere gap,
+numba: the spheres' centres, each body's least sphere gap to each static box, each self pair's least gap,
 for many postures in one pass and without the ``(N, spheres, obstacles)`` and ``(N, sphere pairs)``
 temporaries of the numpy version.
 
@@ -90,3 +90,18 @@ def pair_gaps(C, rad, sa, sb, sseg, out):
                 if best != best:
                     break
             out[n, p] = best
+
+
+@nb.njit(cache=True, nogil=True)
+def centres(P, owner, loc, out):
+    """``out (N, K, 3)`` [m]: the sphere centres at the body poses ``P (N, B, 4, 4)`` (sphere k on body
+    ``owner[k]`` at ``loc[k]`` in its frame) — :meth:`~stiffpose.collision.scene.CollisionScene.spheres`'
+    ``einsum("...kab,kb->...ka", R, loc) + t`` summed as numpy's einsum sums three products
+    (``(p₀ + p₂) + p₁``, its SIMD lanes), then the origin added: the same floats."""
+    N = P.shape[0]
+    for n in range(N):
+        for k in range(len(owner)):
+            b = owner[k]
+            for a in range(3):
+                out[n, k, a] = ((P[n, b, a, 0] * loc[k, 0] + P[n, b, a, 2] * loc[k, 2]) + P[n, b, a, 1] * loc[k, 1]) \
+                    + P[n, b, a, 3]
