@@ -24,19 +24,19 @@ TWO_PI = 2.0 * math.pi
 
 
 @nb.njit(cache=True, nogil=True, inline="always")
-def _joints(K, q0, q1, x, add=0.0, best=math.inf):
-    """One pair's joints outside the jerk-limited branch: ``(slowest time (−1: none), nan)``; each
-    jerk-limited joint's ``D / 2j`` into ``x`` (−1 for the others).  Stops at the first joint whose
-    time plus ``add`` is above ``best`` (then ``x`` is partial)."""
+def _joints(K, Q0, i, Q1, b, X, m, add=0.0, best=math.inf):
+    """Pair ``(Q0[i], Q1[b])``'s joints outside the jerk-limited branch: ``(slowest time (−1: none),
+    nan)``; each jerk-limited joint's ``D / 2j`` into ``X[m, 1 + k]`` (−1 for the others).  Stops at the
+    first joint whose time plus ``add`` is above ``best`` (then ``X[m]`` is partial)."""
     worst = -1.0
     nan = False
-    for k in range(len(q0)):
-        D = abs(q1[k] - q0[k])
-        x[k] = -1.0
+    for k in range(Q0.shape[1] - 1, -1, -1):          # the wrist first: it differs most between candidates
+        D = abs(Q1[b, k] - Q0[i, k])
+        X[m, k + 1] = -1.0
         if not D < K[1, k]:                           # cruise (a NaN too, as in numpy's test)
             T = K[0, k] + (D - K[1, k]) / K[2, k]
         elif D < K[6, k]:
-            x[k] = D / K[7, k]
+            X[m, k + 1] = D / K[7, k]
             continue
         else:
             T = math.sqrt(K[3, k] + 4.0 * D / K[4, k]) + K[5, k]
@@ -50,14 +50,15 @@ def _joints(K, q0, q1, x, add=0.0, best=math.inf):
 
 
 @nb.njit(cache=True, nogil=True, inline="always")
-def _jerk_bounds(x, cap, worst):
-    """Bounds ``(lo, hi)`` on the slowest jerk-limited joint of a pair (``x``: :func:`_joints`) that
+def _jerk_bounds(X, m, cap, worst):
+    """Bounds ``(lo, hi)`` on the slowest jerk-limited joint of a pair (``X[m]``: :func:`_joints`) that
     might beat ``worst``: numba's ``4 ∛x`` lowered and raised by 1e-9 (numpy's is within an ulp of
     it), skipped for a joint whose ``cap`` (its time at ``D_a``) is not above ``worst``; (−1, −1): none."""
     lo, hi = -1.0, -1.0
-    for k in range(len(x)):
-        if x[k] >= 0.0 and cap[k] > worst:
-            t = 4.0 * np.cbrt(x[k])
+    for k in range(len(cap)):
+        x = X[m, k + 1]
+        if x >= 0.0 and cap[k] > worst:
+            t = 4.0 * np.cbrt(x)
             lo = max(lo, t * (1.0 - 1e-9))
             hi = max(hi, t * (1.0 + 1e-9))
     return lo, hi
@@ -72,15 +73,15 @@ def slowest_joint(K, cap, Q0, Q1, out):
     ``a/j``, ``D_a``, ``2 j``); ``cap (n,)`` [s] each joint's time at ``D_a``, raised by 1e-6."""
     A, n = Q0.shape
     B = Q1.shape[0]
-    x = np.empty(n)
+    x = np.empty((1, n + 1))
     left = 0
     for i in range(A):
         for b in range(B):
-            worst, nan = _joints(K, Q0[i], Q1[b], x)
+            worst, nan = _joints(K, Q0, i, Q1, b, x, 0)
             if nan:
                 out[i, b] = math.nan                  # numpy's maximum carries a NaN through
                 continue
-            lo, hi = _jerk_bounds(x, cap, worst)
+            lo, hi = _jerk_bounds(x, 0, cap, worst)
             if hi > worst:
                 out[i, b] = -1.0
                 left += 1
@@ -90,37 +91,49 @@ def slowest_joint(K, cap, Q0, Q1, out):
 
 
 @nb.njit(cache=True, nogil=True)
+def jerk_rows(K, Q0, Q1, ia, ib, X):
+    """For the pairs ``(ia[m], ib[m])`` that :func:`slowest_joint` left: ``X[m, 0]`` the slowest time of
+    the joints outside the jerk-limited branch (−1: none), ``X[m, 1:]`` each joint's ``D / 2j`` (−1: not
+    jerk-limited) — numpy takes the cube roots."""
+    for m in range(len(ia)):
+        X[m, 0] = _joints(K, Q0, ia[m], Q1, ib[m], X, m)[0]
+
+
+@nb.njit(cache=True, nogil=True)
 def least(K, cap, Q0, Q1, add0, add1, flip_cost, left, X):
     """The least over the pairs ``(a, b)`` of ``slowest_joint + flip_cost`` where ``add0[a] != add1[b]``
     (the branches: a configuration change costs ``flip_cost``) — without the table: a pair dearer than
     the least so far is passed over (its time is at least its slowest joint's, and a rounded sum is
-    monotone).  A pair whose slowest joint may be a jerk-limited one is left to numpy: its flat index
+    monotone; a left pair counts with its upper bound).  A pair whose slowest joint may be a jerk-limited one is left to numpy: its flat index
     ``a·B + b`` into ``left``, its other joints' slowest time (−1: none) into ``X[m, 0]`` and each
     joint's ``D / 2j`` (−1: not jerk-limited) into ``X[m, 1:]``.  Returns ``(least of the others, how
     many left, nan)`` — ``nan`` True when a pair's time is NaN (numpy's table then)."""
     A, n = Q0.shape
     B = Q1.shape[0]
-    best = math.inf
+    best = math.inf                                   # the least exact value of the settled pairs
+    bound = math.inf                                  # and of the left pairs' upper bounds: the least is below
     m = 0
     for i in range(A):
         for b in range(B):
             add = flip_cost if add0[i] != add1[b] else 0.0
-            if add > best:                            # every time is ≥ 0: the sum is ≥ add
+            if add > bound:                           # every time is ≥ 0: the sum is ≥ add
                 continue
-            worst, nan = _joints(K, Q0[i], Q1[b], X[m, 1:], add, best)
+            worst, nan = _joints(K, Q0, i, Q1, b, X, m, add, bound)
             if nan:
                 return best, m, True
-            if worst + add > best:
+            if worst + add > bound:
                 continue
-            lo, hi = _jerk_bounds(X[m, 1:], cap, worst)
-            if lo + add > best:
+            lo, hi = _jerk_bounds(X, m, cap, worst)
+            if lo + add > bound:
                 continue
             if hi > worst:
                 left[m] = i * B + b
                 X[m, 0] = worst
                 m += 1
+                bound = min(bound, (hi + add) * (1.0 + 1e-12))     # above the pair's value and its rounding
             elif worst + add < best:
                 best = worst + add
+                bound = min(bound, best)
     return best, m, False
 
 

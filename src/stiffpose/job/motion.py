@@ -83,9 +83,10 @@ def check_path(scene, Q, rho=None) -> MoveCheck:
 
 def _first_blocked(cs, S, rho):
     """``(index, pair)`` of the first sample of ``S (m, n)`` not proven clear (``(m, ())`` when all are)."""
-    lo, ls = cs.lower_bounds(S)
+    poses = cs.body_poses(S)                        # the bounds' poses, and the pairs' when they must be measured
+    lo, ls = cs.lower_bounds(S, poses=poses)
     travel = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(S, axis=0)) @ rho)])
-    poses, objs = None, {}                          # sample → its bodies' FCL objects by kind, built once
+    objs = {}                                       # sample → its bodies' FCL objects by kind, built once
     first, who = len(S), ()
     for static, B, thr, f in ((True, lo, cs.clearance, 1.0), (False, ls, 0.0, 2.0)):
         fail = ~((B >= thr) & (B > 0))                                   # samples the spheres do not clear
@@ -93,7 +94,6 @@ def _first_blocked(cs, S, rho):
             todo = np.flatnonzero(fail[:, k])
             i = int(todo[0])
             while i < first:
-                poses = cs.body_poses(S) if poses is None else poses
                 d = cs.pair_bound(poses[i], int(k), static, thr, objs.setdefault(i, {}))
                 if not (d >= thr and d > 0):
                     a, b = (cs.obstacle_pairs if static else cs.self_pairs)[k]

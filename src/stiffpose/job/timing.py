@@ -147,29 +147,20 @@ def _slowest_joint(K: tuple, Q0: np.ndarray, Q1: np.ndarray) -> np.ndarray:
     return out
 
 
-def _slowest_pairs(K: tuple, Q0: np.ndarray, Q1: np.ndarray) -> np.ndarray:
-    """``(F,)``: :func:`_slowest_joint` of the pairs ``Q0[f] → Q1[f]`` (``(F, n)`` each)."""
-    out = None
-    for k in range(Q0.shape[1]):
-        T = _joint_time(K, k, np.abs(Q1[:, k] - Q0[:, k]))
-        out = T if out is None else np.maximum(out, T, out=out)
-    return out
-
-
 def move_times(limits: MotionLimits, Q0, Q1) -> np.ndarray:
     """Durations ``(A, B)`` [s] of every time-optimal synchronised rest-to-rest move from ``Q0 (A, n)`` to
     ``Q1 (B, n)``: the slowest joint's :func:`rest_to_rest` time (the others are stretched to arrive
     with it, as ruckig does; equal to ruckig's to round-off, tests/test_job.py) —
     the compiled kernel :func:`~stiffpose.job.kernels.slowest_joint` for the order and ladder
     tables, ~100× faster than one ruckig call per pair; the pairs whose slowest joint may be in the
-    jerk-limited branch (cube roots: numpy's) by :func:`_slowest_pairs` — the values of
+    jerk-limited branch get numpy's cube roots (:func:`~stiffpose.job.kernels.jerk_rows`) — the values of
     ``rest_to_rest(...).max(axis=-1)`` bit for bit (tests/test_job_memory.py).
 
     >>> lim = MotionLimits([1.0, 1.0], [1.0, 1.0], [1e9, 1e9])
     >>> move_times(lim, [[0.0, 0.0]], [[2.0, 0.5], [0.0, 0.0]]).round(6)
     array([[3., 0.]])
     """
-    from stiffpose.job.kernels import slowest_joint
+    from stiffpose.job.kernels import jerk_rows, slowest_joint
     Q0 = np.ascontiguousarray(np.atleast_2d(np.asarray(Q0, float)))
     Q1 = np.ascontiguousarray(np.atleast_2d(np.asarray(Q1, float)))
     K = _profile_constants(limits)
@@ -179,7 +170,9 @@ def move_times(limits: MotionLimits, Q0, Q1) -> np.ndarray:
         ia, ib = np.divmod(f, len(Q1))
         for c in range(0, len(f), BLOCK):                # elementwise: the same values in any blocks
             s = slice(c, c + BLOCK)
-            out.ravel()[f[s]] = _slowest_pairs(K, Q0[ia[s]], Q1[ib[s]])
+            X = np.empty((len(f[s]), Q0.shape[1] + 1))
+            jerk_rows(np.ascontiguousarray(np.stack(K)), Q0, Q1, ia[s], ib[s], X)
+            out.ravel()[f[s]] = np.maximum(X[:, 0], (4.0 * np.cbrt(X[:, 1:])).max(axis=1))
     return out
 
 
