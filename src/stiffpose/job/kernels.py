@@ -23,8 +23,8 @@ import numpy as np
 TWO_PI = 2.0 * math.pi
 
 
-@nb.njit(cache=True, nogil=True, inline="always")
-def _joints(K, Q0, i, Q1, b, X, m, add=0.0, best=math.inf):
+@nb.njit(cache=True, nogil=True)
+def _joints(K, Q0, i, Q1, b, X, m, add, best):
     """Pair ``(Q0[i], Q1[b])``'s joints outside the jerk-limited branch: ``(slowest time (−1: none),
     nan)``; each jerk-limited joint's ``D / 2j`` into ``X[m, 1 + k]`` (−1 for the others).  Stops at the
     first joint whose time plus ``add`` is above ``best`` (then ``X[m]`` is partial)."""
@@ -49,21 +49,6 @@ def _joints(K, Q0, i, Q1, b, X, m, add=0.0, best=math.inf):
     return worst, nan
 
 
-@nb.njit(cache=True, nogil=True, inline="always")
-def _jerk_bounds(X, m, cap, worst):
-    """Bounds ``(lo, hi)`` on the slowest jerk-limited joint of a pair (``X[m]``: :func:`_joints`) that
-    might beat ``worst``: numba's ``4 ∛x`` lowered and raised by 1e-9 (numpy's is within an ulp of
-    it), skipped for a joint whose ``cap`` (its time at ``D_a``) is not above ``worst``; (−1, −1): none."""
-    lo, hi = -1.0, -1.0
-    for k in range(len(cap)):
-        x = X[m, k + 1]
-        if x >= 0.0 and cap[k] > worst:
-            t = 4.0 * np.cbrt(x)
-            lo = max(lo, t * (1.0 - 1e-9))
-            hi = max(hi, t * (1.0 + 1e-9))
-    return lo, hi
-
-
 @nb.njit(cache=True, nogil=True)
 def slowest_joint(K, cap, Q0, Q1, out):
     """``out (A, B)`` [s]: per pair the largest over the joints of the rest-to-rest time of
@@ -73,16 +58,29 @@ def slowest_joint(K, cap, Q0, Q1, out):
     ``a/j``, ``D_a``, ``2 j``); ``cap (n,)`` [s] each joint's time at ``D_a``, raised by 1e-6."""
     A, n = Q0.shape
     B = Q1.shape[0]
-    x = np.empty((1, n + 1))
     left = 0
     for i in range(A):
         for b in range(B):
-            worst, nan = _joints(K, Q0, i, Q1, b, x, 0)
+            worst = -1.0                              # the slowest joint outside the jerk-limited branch
+            hi = -1.0                                 # above the jerk-limited ones that might be slower
+            nan = False
+            for k in range(n - 1, -1, -1):
+                D = abs(Q1[b, k] - Q0[i, k])
+                if not D < K[1, k]:                   # cruise (a NaN too, as in numpy's test)
+                    T = K[0, k] + (D - K[1, k]) / K[2, k]
+                elif D < K[6, k]:
+                    if cap[k] > worst:                # else it is not the slowest: its time is below its cap
+                        hi = max(hi, 4.0 * np.cbrt(D / K[7, k]) * (1.0 + 1e-9))
+                    continue
+                else:
+                    T = math.sqrt(K[3, k] + 4.0 * D / K[4, k]) + K[5, k]
+                if T != T:
+                    nan = True
+                elif T > worst:
+                    worst = T
             if nan:
                 out[i, b] = math.nan                  # numpy's maximum carries a NaN through
-                continue
-            lo, hi = _jerk_bounds(x, 0, cap, worst)
-            if hi > worst:
+            elif hi > worst:
                 out[i, b] = -1.0
                 left += 1
             else:
@@ -96,7 +94,7 @@ def jerk_rows(K, Q0, Q1, ia, ib, X):
     the joints outside the jerk-limited branch (−1: none), ``X[m, 1:]`` each joint's ``D / 2j`` (−1: not
     jerk-limited) — numpy takes the cube roots."""
     for m in range(len(ia)):
-        X[m, 0] = _joints(K, Q0, ia[m], Q1, ib[m], X, m)[0]
+        X[m, 0] = _joints(K, Q0, ia[m], Q1, ib[m], X, m, 0.0, math.inf)[0]
 
 
 @nb.njit(cache=True, nogil=True)
@@ -118,12 +116,35 @@ def least(K, cap, Q0, Q1, add0, add1, flip_cost, left, X):
             add = flip_cost if add0[i] != add1[b] else 0.0
             if add > bound:                           # every time is ≥ 0: the sum is ≥ add
                 continue
-            worst, nan = _joints(K, Q0, i, Q1, b, X, m, add, bound)
+            worst = -1.0                              # _joints written out (numba runs it ~4× faster so)
+            nan = False
+            for k in range(n - 1, -1, -1):
+                D = abs(Q1[b, k] - Q0[i, k])
+                X[m, k + 1] = -1.0
+                if not D < K[1, k]:
+                    T = K[0, k] + (D - K[1, k]) / K[2, k]
+                elif D < K[6, k]:
+                    X[m, k + 1] = D / K[7, k]
+                    continue
+                else:
+                    T = math.sqrt(K[3, k] + 4.0 * D / K[4, k]) + K[5, k]
+                if T != T:
+                    nan = True
+                elif T > worst:
+                    worst = T
+                    if worst + add > bound:
+                        break
             if nan:
                 return best, m, True
             if worst + add > bound:
                 continue
-            lo, hi = _jerk_bounds(X, m, cap, worst)
+            lo, hi = -1.0, -1.0                       # bounds on the jerk-limited joints that might be slower
+            for k in range(n):
+                x = X[m, k + 1]
+                if x >= 0.0 and cap[k] > worst:
+                    t = 4.0 * np.cbrt(x)
+                    lo = max(lo, t * (1.0 - 1e-9))
+                    hi = max(hi, t * (1.0 + 1e-9))
             if lo + add > bound:
                 continue
             if hi > worst:
