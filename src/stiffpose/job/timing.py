@@ -129,6 +129,19 @@ def _joint_time(K: tuple, k: int, D: np.ndarray) -> np.ndarray:
     return T
 
 
+def _kernel_constants(limits: MotionLimits) -> tuple:
+    """``(K, K stacked (8, n), caps (n,))`` of ``limits`` for the kernels, computed once per limits
+    object (kept in its ``__dict__``: the limits are frozen, so are these)."""
+    got = limits.__dict__.get("_kernel_constants")
+    if got is None:
+        K = _profile_constants(limits)
+        got = (K, np.ascontiguousarray(np.stack(K)), _jerk_caps(K))
+        for a in got[1:]:
+            a.setflags(write=False)
+        limits.__dict__["_kernel_constants"] = got
+    return got
+
+
 def _jerk_caps(K: tuple) -> np.ndarray:
     """``(n,)`` [s]: above each joint's every jerk-limited time — numpy's ``4 ∛(D_a / 2j)`` raised by
     1e-6 (``D / 2j`` rounds monotonically, the cube root is within an ulp)."""
@@ -163,15 +176,15 @@ def move_times(limits: MotionLimits, Q0, Q1) -> np.ndarray:
     from stiffpose.job.kernels import jerk_rows, slowest_joint
     Q0 = np.ascontiguousarray(np.atleast_2d(np.asarray(Q0, float)))
     Q1 = np.ascontiguousarray(np.atleast_2d(np.asarray(Q1, float)))
-    K = _profile_constants(limits)
+    K, Ks, cap = _kernel_constants(limits)
     out = np.empty((len(Q0), len(Q1)))
-    if out.size and slowest_joint(np.ascontiguousarray(np.stack(K)), _jerk_caps(K), Q0, Q1, out):
+    if out.size and slowest_joint(Ks, cap, Q0, Q1, out):
         f = np.flatnonzero(out.ravel() < 0)
         ia, ib = np.divmod(f, len(Q1))
         for c in range(0, len(f), BLOCK):                # elementwise: the same values in any blocks
             s = slice(c, c + BLOCK)
             X = np.empty((len(f[s]), Q0.shape[1] + 1))
-            jerk_rows(np.ascontiguousarray(np.stack(K)), Q0, Q1, ia[s], ib[s], X)
+            jerk_rows(Ks, Q0, Q1, ia[s], ib[s], X)
             out.ravel()[f[s]] = np.maximum(X[:, 0], (4.0 * np.cbrt(X[:, 1:])).max(axis=1))
     return out
 
@@ -192,9 +205,9 @@ def least_cost(limits: MotionLimits, Q0, Q1, branch0, branch1, flip_cost: float 
     b0, b1 = np.ascontiguousarray(branch0, np.int64), np.ascontiguousarray(branch1, np.int64)
     if not (len(Q0) and len(Q1)):
         return np.inf
-    K = _profile_constants(limits)
+    _, Ks, cap = _kernel_constants(limits)
     left, X = np.empty(len(Q0) * len(Q1), np.int64), np.empty((len(Q0) * len(Q1), Q0.shape[1] + 1))
-    best, m, nan = least(np.ascontiguousarray(np.stack(K)), _jerk_caps(K), Q0, Q1, b0, b1, float(flip_cost), left, X)
+    best, m, nan = least(Ks, cap, Q0, Q1, b0, b1, float(flip_cost), left, X)
     if nan or not (np.isfinite(Q0).all() and np.isfinite(Q1).all()):    # a NaN the kernel may not reach
         E = move_times(limits, Q0, Q1)
         return float((E + flip_cost * (b0[:, None] != b1[None]) if flip_cost else E).min())

@@ -139,8 +139,8 @@ def choose(scene, holes, stand, home, limits, tables, routes: Routes | None = No
     routes = routes if routes is not None else Routes()
     key = routes.key
     vias_of, settled = {}, set()
-    for h, c in enumerate(stand):
-        for k, q in enumerate(c.q):
+    for h, c in enumerate(stand if routes.unreached else ()):      # nothing to look up: no candidate is
+        for k, q in enumerate(c.q):                                 # known unreached
             if key(q) in routes.unreached:
                 tables.block(h, k)
 
