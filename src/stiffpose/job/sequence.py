@@ -16,7 +16,7 @@ from stiffpose.job.exact import EXACT_MAX, exact_sequence
 from stiffpose.job.ladder import legs, order_ladder
 from stiffpose.job.order import SOLUTIONS, solve_order
 from stiffpose.job.pair_cache import PAIR_BYTES, PairCache
-from stiffpose.job.timing import MotionLimits, least_cost, move_times
+from stiffpose.job.timing import MotionLimits, kernel_constants, least_cost, move_times
 from stiffpose.planning.candidates import sample, screen
 from stiffpose.planning.search import free_postures
 
@@ -141,8 +141,9 @@ class MoveTables:
     def __init__(self, cands: list, home, limits: MotionLimits, flip_cost: float = 0.0, home_branch=None,
                  max_bytes: int | None = PAIR_BYTES):
         self.cands, self.limits, self.flip_cost = cands, limits, float(flip_cost)
+        self._kc = kc = kernel_constants(limits)                  # the kernels' constants, once
         home = np.asarray(home, float)[None]
-        self._home = {a: (move_times(limits, home, c.q)[0], move_times(limits, c.q, home)[:, 0])
+        self._home = {a: (move_times(limits, home, c.q, kc)[0], move_times(limits, c.q, home, kc)[:, 0])
                       for a, c in enumerate(cands)}
         hb = home_branch
         self._hflip = {a: np.zeros(len(c.q), np.int8) if hb is None or hb < 0 else
@@ -187,11 +188,11 @@ class MoveTables:
         every hole at its own optimum) computes a few rows and columns of each table."""
         qa, qb = self.cands[a].q, self.cands[b].q
         if a not in self.blocked and b not in self.blocked:
-            return move_times(self.limits, qa, qb)
+            return move_times(self.limits, qa, qb, self._kc)
         ia, ib = np.flatnonzero(~self._mask(a)), np.flatnonzero(~self._mask(b))
         E = np.full((len(qa), len(qb)), np.inf)
         if len(ia) and len(ib):
-            E[np.ix_(ia, ib)] = move_times(self.limits, qa[ia], qb[ib])
+            E[np.ix_(ia, ib)] = move_times(self.limits, qa[ia], qb[ib], self._kc)
         return E
 
     def pair(self, a: int, b: int) -> np.ndarray:
@@ -206,7 +207,7 @@ class MoveTables:
         ia, ib = np.flatnonzero(~self._mask(a)), np.flatnonzero(~self._mask(b))
         ca, cb = self.cands[a], self.cands[b]
         return least_cost(self.limits, ca.q[ia], cb.q[ib], np.asarray(ca.branch)[ia], np.asarray(cb.branch)[ib],
-                          self.flip_cost)
+                          self.flip_cost, self._kc)
 
     def home_times(self, a: int) -> tuple[np.ndarray, np.ndarray]:
         to, back = self._home[a]
@@ -240,11 +241,11 @@ class MoveTables:
             C, Q0 = last[0].copy(), last[1]
             ch = np.flatnonzero(np.any(Q != Q0, axis=1))
             if len(ch):
-                C[1 + ch, 1:] = move_times(self.limits, Q[ch], Q) + pen(ch, allj)
-                C[1:, 1 + ch] = move_times(self.limits, Q, Q[ch]) + pen(allj, ch)
+                C[1 + ch, 1:] = move_times(self.limits, Q[ch], Q, self._kc) + pen(ch, allj)
+                C[1:, 1 + ch] = move_times(self.limits, Q, Q[ch], self._kc) + pen(allj, ch)
         else:
             C = np.zeros((N + 1, N + 1))
-            C[1:, 1:] = move_times(self.limits, Q, Q) + pen(allj, allj)
+            C[1:, 1:] = move_times(self.limits, Q, Q, self._kc) + pen(allj, allj)
         np.fill_diagonal(C, 0.0)
         for a in range(N):
             to, back = self.home(a)

@@ -129,17 +129,11 @@ def _joint_time(K: tuple, k: int, D: np.ndarray) -> np.ndarray:
     return T
 
 
-def _kernel_constants(limits: MotionLimits) -> tuple:
-    """``(K, K stacked (8, n), caps (n,))`` of ``limits`` for the kernels, computed once per limits
-    object (kept in its ``__dict__``: the limits are frozen, so are these)."""
-    got = limits.__dict__.get("_kernel_constants")
-    if got is None:
-        K = _profile_constants(limits)
-        got = (K, np.ascontiguousarray(np.stack(K)), _jerk_caps(K))
-        for a in got[1:]:
-            a.setflags(write=False)
-        limits.__dict__["_kernel_constants"] = got
-    return got
+def kernel_constants(limits: MotionLimits) -> tuple:
+    """``(K, K stacked (8, n), caps (n,))``: what the kernels of :func:`move_times` and :func:`least_cost`
+    need of ``limits`` — computed once by a caller that asks for many tables (the move tables)."""
+    K = _profile_constants(limits)
+    return K, np.ascontiguousarray(np.stack(K)), _jerk_caps(K)
 
 
 def _jerk_caps(K: tuple) -> np.ndarray:
@@ -160,14 +154,15 @@ def _slowest_joint(K: tuple, Q0: np.ndarray, Q1: np.ndarray) -> np.ndarray:
     return out
 
 
-def move_times(limits: MotionLimits, Q0, Q1) -> np.ndarray:
+def move_times(limits: MotionLimits, Q0, Q1, constants=None) -> np.ndarray:
     """Durations ``(A, B)`` [s] of every time-optimal synchronised rest-to-rest move from ``Q0 (A, n)`` to
     ``Q1 (B, n)``: the slowest joint's :func:`rest_to_rest` time (the others are stretched to arrive
     with it, as ruckig does; equal to ruckig's to round-off, tests/test_job.py) —
     the compiled kernel :func:`~stiffpose.job.kernels.slowest_joint` for the order and ladder
     tables, ~100× faster than one ruckig call per pair; the pairs whose slowest joint may be in the
     jerk-limited branch get numpy's cube roots (:func:`~stiffpose.job.kernels.jerk_rows`) — the values of
-    ``rest_to_rest(...).max(axis=-1)`` bit for bit (tests/test_job_memory.py).
+    ``rest_to_rest(...).max(axis=-1)`` bit for bit (tests/test_job_memory.py).  ``constants``: the
+    limits' :func:`kernel_constants`, when the caller keeps them.
 
     >>> lim = MotionLimits([1.0, 1.0], [1.0, 1.0], [1e9, 1e9])
     >>> move_times(lim, [[0.0, 0.0]], [[2.0, 0.5], [0.0, 0.0]]).round(6)
@@ -176,7 +171,7 @@ def move_times(limits: MotionLimits, Q0, Q1) -> np.ndarray:
     from stiffpose.job.kernels import jerk_rows, slowest_joint
     Q0 = np.ascontiguousarray(np.atleast_2d(np.asarray(Q0, float)))
     Q1 = np.ascontiguousarray(np.atleast_2d(np.asarray(Q1, float)))
-    K, Ks, cap = _kernel_constants(limits)
+    K, Ks, cap = kernel_constants(limits) if constants is None else constants
     out = np.empty((len(Q0), len(Q1)))
     if out.size and slowest_joint(Ks, cap, Q0, Q1, out):
         f = np.flatnonzero(out.ravel() < 0)
@@ -189,11 +184,11 @@ def move_times(limits: MotionLimits, Q0, Q1) -> np.ndarray:
     return out
 
 
-def least_cost(limits: MotionLimits, Q0, Q1, branch0, branch1, flip_cost: float = 0.0) -> float:
+def least_cost(limits: MotionLimits, Q0, Q1, branch0, branch1, flip_cost: float = 0.0, constants=None) -> float:
     """``(move_times(limits, Q0, Q1) + flip_cost × (branch0[:, None] != branch1[None])).min()`` [s] (∞ for
     no pairs) without the table: the compiled :func:`~stiffpose.job.kernels.least` stops a pair at
     its first joint dearer than the least so far; the pairs it cannot settle without numpy's cube root
-    get it here — the same value bit for bit.
+    get it here — the same value bit for bit.  ``constants``: as :func:`move_times`'.
 
     >>> lim = MotionLimits([1.0, 1.0], [1.0, 1.0], [1e9, 1e9])
     >>> round(least_cost(lim, [[0.0, 0.0]], [[2.0, 0.5], [0.0, 0.1]], [0], [1, 0], 5.0), 6)  # 3 s + a flip, or 0.1 rad
@@ -205,11 +200,11 @@ def least_cost(limits: MotionLimits, Q0, Q1, branch0, branch1, flip_cost: float 
     b0, b1 = np.ascontiguousarray(branch0, np.int64), np.ascontiguousarray(branch1, np.int64)
     if not (len(Q0) and len(Q1)):
         return np.inf
-    _, Ks, cap = _kernel_constants(limits)
+    _, Ks, cap = kernel_constants(limits) if constants is None else constants
     left, X = np.empty(len(Q0) * len(Q1), np.int64), np.empty((len(Q0) * len(Q1), Q0.shape[1] + 1))
     best, m, nan = least(Ks, cap, Q0, Q1, b0, b1, float(flip_cost), left, X)
     if nan or not (np.isfinite(Q0).all() and np.isfinite(Q1).all()):    # a NaN the kernel may not reach
-        E = move_times(limits, Q0, Q1)
+        E = move_times(limits, Q0, Q1, constants)
         return float((E + flip_cost * (b0[:, None] != b1[None]) if flip_cost else E).min())
     if m:                                  # numpy's cube roots: 4 ∛(D / 2j), as rest_to_rest writes it
         t = np.maximum(X[:m, 0], (4.0 * np.cbrt(X[:m, 1:])).max(axis=1))
