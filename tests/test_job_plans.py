@@ -369,7 +369,7 @@ def test_the_first_run_says_the_kernels_compile(monkeypatch, tmp_path):
     env = {"NUMBA_CACHE_DIR": str(tmp_path / "cold"), "PYTHONPATH": str(ROOT / "src"), "PATH": "/usr/bin:/bin"}
     out = subprocess.run([sys.executable, "-c", "from stiffpose.cli.kernels import uncompiled; print(len(uncompiled()))"],
                          env=env, capture_output=True, text=True, check=True)
-    assert int(out.stdout) == 13                       # kernels.CORE: IK, chain, boxes, spheres, margins, the job's
+    assert int(out.stdout) == 14                       # kernels.CORE: IK, chain, boxes, spheres, margins, the job's
     from stiffpose.cli import app, kernels
     monkeypatch.setattr(kernels, "uncompiled", lambda: ["stiffpose.kinematics.fast._walk"])
     res = CliRunner().invoke(app, ["deflection", "0,0,0,0,0,0", "--wrench", "0,0,-100,0,0,0"])

@@ -17,7 +17,8 @@ CORE = (("stiffpose.kinematics.opw_kernels", "check_poses"), ("stiffpose.kinemat
         ("stiffpose.kinematics.fast", "_walk"), ("stiffpose.collision.boxes", "box_box"),
         ("stiffpose.collision.boxes", "points_box"), ("stiffpose.collision.sphere_kernels", "box_gaps"),
         ("stiffpose.collision.sphere_kernels", "pair_gaps"), ("stiffpose.analysis.measures_fast", "measures"),
-        ("stiffpose.job.kernels", "slowest_joint"), ("stiffpose.job.kernels", "least"), ("stiffpose.job.kernels", "follow"))
+        ("stiffpose.job.kernels", "slowest_joint"), ("stiffpose.job.kernels", "least"), ("stiffpose.job.kernels", "follow"),
+        ("stiffpose.job.kernels", "or_opt"))
 #: what the note says the compile takes (docs/file-formats.md: measured on the 2-core test machine)
 COMPILE_S = "30–90 s, once"
 

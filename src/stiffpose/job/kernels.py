@@ -1,6 +1,7 @@
 """The job's compiled kernels (numba): the slowest joint's rest-to-rest time of every pair of postures
-(:func:`slowest_joint`, :func:`least`: the move tables, :func:`~stiffpose.job.timing.move_times`) and
-the IK followed along a linear move (:func:`follow`: :func:`~stiffpose.job.linear.linear_paths`).
+(:func:`slowest_joint`, :func:`least`: the move tables, :func:`~stiffpose.job.timing.move_times`),
+the IK followed along a linear move (:func:`follow`: :func:`~stiffpose.job.linear.linear_paths`) and the tour
+polish's Or-opt search (:func:`or_opt`: :mod:`~stiffpose.job.tour`).
 
 Move times.  Each element gets the operations of :func:`~stiffpose.job.timing.rest_to_rest` in the same order —
 ``D = |q_b − q_a|``, then the cruise ``2 T_v + (D − D_v) / v`` or the acceleration-limited
@@ -217,3 +218,43 @@ def follow(x, ok, Q0, lower, upper, tol, max_step, path, best, fail):
                     if e < d:
                         d = e
                         path[c, i, j] = y
+
+
+@nb.njit(cache=True, nogil=True)
+def or_opt(M, t, pos, near, max_len):
+    """The best Or-opt move of the cycle ``t (n,)`` over the integer costs ``M (n, n)``
+    (:func:`~stiffpose.job.tour._best_or_opt`): ``(delta, i, L, j, reverse)``, ``delta`` 0 when none
+    improves; ``pos`` each node's place in ``t``, ``near (n, K)`` each node's nearest nodes.
+
+    The numpy search's moves in its order — segment length ``L``, then forward before reversed, then the
+    segment's start ``i``, then the place ``j`` (after the 2K near nodes of its two ends, then before
+    them) — each move's delta the same integer sum, and a move kept only when strictly below the best
+    so far: the first least delta in that order, as numpy's argmin per block then the strict
+    comparison between blocks (``tests/test_job_tour.py``)."""
+    n = t.shape[0]
+    K = near.shape[1]
+    bd, bi, bL, bj, brev = 0, 0, 0, 0, False
+    for L in range(1, min(max_len, n - 2) + 1):
+        for rv in range(2):
+            for i in range(1, n - L + 1):
+                s0, s1 = t[i], t[i + L - 1]
+                p, q = t[i - 1], t[(i + L) % n]
+                gain = M[p, s0] + M[s1, q] - M[p, q]
+                x, y = (s1, s0) if rv else (s0, s1)
+                inner = 0
+                if rv:
+                    for k in range(L - 1):
+                        inner += M[t[i + k + 1], t[i + k]] - M[t[i + k], t[i + k + 1]]
+                for c in range(4 * K):
+                    e = s0 if c % (2 * K) < K else s1
+                    J = pos[near[e, c % K]] - (1 if c >= 2 * K else 0)
+                    J = (J + n) % n
+                    if J >= i - 1 and J <= i + L - 1:               # an edge touching the segment
+                        continue
+                    aj, bjn = t[J], t[(J + 1) % n]
+                    D = M[aj, x] + M[y, bjn] - M[aj, bjn] - gain
+                    if rv:
+                        D = D + inner
+                    if D < bd:
+                        bd, bi, bL, bj, brev = D, i, L, J, rv == 1
+    return bd, bi, bL, bj, brev

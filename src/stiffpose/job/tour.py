@@ -71,33 +71,17 @@ def _two_opt_moves(M, t, nb):
 
 def _best_or_opt(M, t, nb, max_len=3):
     """``(delta, i, L, j, reverse)`` of the best Or-opt move among those next to a near node: the
-    segment t[i … i+L−1] (never node 0's place) taken out and put between t[j] and t[j+1]."""
-    n = len(t)
-    pos = np.empty(n, int)
-    pos[t] = np.arange(n)
-    a, b = t, np.roll(t, -1)
-    best = (0, 0, 0, 0, False)
-    for L in range(1, min(max_len, n - 2) + 1):
-        i = np.arange(1, n - L + 1)                                 # segment starts; t[0] stays first
-        s0, s1 = t[i], t[i + L - 1]
-        p, q = t[i - 1], t[(i + L) % n]
-        inner = np.zeros(len(i), np.int64)                           # reversed − forward inner edges
-        for k in range(L - 1):
-            inner += M[t[i + k + 1], t[i + k]] - M[t[i + k], t[i + k + 1]]
-        gain = M[p, s0] + M[s1, q] - M[p, q]                        # taking the segment out
-        near = np.concatenate([pos[nb[s0]], pos[nb[s1]]], axis=1)   # (m, 2K) positions of near nodes
-        J = np.concatenate([near, near - 1], axis=1) % n            # insert after a near node, or before
-        I = np.broadcast_to(i[:, None], J.shape)
-        for rev in (False, True):
-            x, y = (s1, s0) if rev else (s0, s1)
-            D = M[a[J], x[:, None]] + M[y[:, None], b[J]] - M[a[J], b[J]] - gain[:, None]
-            if rev:
-                D = D + inner[:, None]
-            D = np.where((J >= I - 1) & (J <= I + L - 1), 0, D)    # an edge touching the segment
-            k = int(np.argmin(D))
-            if D.flat[k] < best[0]:
-                best = (int(D.flat[k]), int(I.flat[k]), L, int(J.flat[k]), rev)
-    return best
+    segment t[i … i+L−1] (never node 0's place) taken out and put between t[j] and t[j+1] (or its
+    reverse); every segment of 1 … ``max_len`` nodes, each put after or before a near node of either
+    end, a move touching the segment left out; ``delta`` 0 when none improves.  Compiled
+    (:func:`stiffpose.job.kernels.or_opt`: the first least delta in the numpy search's order)."""
+    from stiffpose.job.kernels import or_opt
+    t = np.ascontiguousarray(t, np.int64)
+    pos = np.empty(len(t), np.int64)
+    pos[t] = np.arange(len(t))
+    d, i, L, j, rev = or_opt(np.ascontiguousarray(M, np.int64), t, pos, np.ascontiguousarray(nb, np.int64),
+                             int(max_len))
+    return int(d), int(i), int(L), int(j), bool(rev)
 
 
 def improve(M, tour, max_moves: int) -> tuple[np.ndarray, int]:
