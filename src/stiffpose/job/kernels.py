@@ -226,35 +226,44 @@ def or_opt(M, t, pos, near, max_len):
     (:func:`~stiffpose.job.tour._best_or_opt`): ``(delta, i, L, j, reverse)``, ``delta`` 0 when none
     improves; ``pos`` each node's place in ``t``, ``near (n, K)`` each node's nearest nodes.
 
-    The numpy search's moves in its order — segment length ``L``, then forward before reversed, then the
-    segment's start ``i``, then the place ``j`` (after the 2K near nodes of its two ends, then before
-    them) — each move's delta the same integer sum, and a move kept only when strictly below the best
-    so far: the first least delta in that order, as numpy's argmin per block then the strict
-    comparison between blocks (``tests/test_job_tour.py``)."""
+    The numpy search's blocks — segment length ``L``, then forward before reversed — each block's
+    first least delta in its order (the segment's start ``i``, then the place ``j``: after the 2K near
+    nodes of its two ends, then before them; a move touching the segment counts 0), kept only when
+    strictly below the best so far: numpy's argmin per block then the strict comparison between blocks
+    (``tests/test_job_tour.py``).  Each delta is the same integer sum; both directions of a move are
+    evaluated together (one read of the edge and the place's ends)."""
     n = t.shape[0]
     K = near.shape[1]
+    edge = np.empty(n, np.int64)                                    # edge[j] = M[t[j], t[j + 1]]
+    for j in range(n):
+        edge[j] = M[t[j], t[(j + 1) % n]]
     bd, bi, bL, bj, brev = 0, 0, 0, 0, False
     for L in range(1, min(max_len, n - 2) + 1):
-        for rv in range(2):
-            for i in range(1, n - L + 1):
-                s0, s1 = t[i], t[i + L - 1]
-                p, q = t[i - 1], t[(i + L) % n]
-                gain = M[p, s0] + M[s1, q] - M[p, q]
-                x, y = (s1, s0) if rv else (s0, s1)
-                inner = 0
-                if rv:
-                    for k in range(L - 1):
-                        inner += M[t[i + k + 1], t[i + k]] - M[t[i + k], t[i + k + 1]]
-                for c in range(4 * K):
-                    e = s0 if c % (2 * K) < K else s1
-                    J = pos[near[e, c % K]] - (1 if c >= 2 * K else 0)
-                    J = (J + n) % n
-                    if J >= i - 1 and J <= i + L - 1:               # an edge touching the segment
-                        continue
+        m0, i0, j0 = 0, -1, -1                                      # each block's first least (0: none)
+        m1, i1, j1 = 0, -1, -1
+        first0, first1 = True, True
+        for i in range(1, n - L + 1):
+            s0, s1 = t[i], t[i + L - 1]
+            p, q = t[i - 1], t[(i + L) % n]
+            gain = M[p, s0] + M[s1, q] - M[p, q]
+            inner = 0
+            for k in range(L - 1):
+                inner += M[t[i + k + 1], t[i + k]] - M[t[i + k], t[i + k + 1]]
+            for c in range(4 * K):
+                e = s0 if c % (2 * K) < K else s1
+                J = (pos[near[e, c % K]] - (1 if c >= 2 * K else 0) + n) % n
+                if J >= i - 1 and J <= i + L - 1:                   # an edge touching the segment: 0
+                    D0, D1 = 0, 0
+                else:
                     aj, bjn = t[J], t[(J + 1) % n]
-                    D = M[aj, x] + M[y, bjn] - M[aj, bjn] - gain
-                    if rv:
-                        D = D + inner
-                    if D < bd:
-                        bd, bi, bL, bj, brev = D, i, L, J, rv == 1
+                    D0 = M[aj, s0] + M[s1, bjn] - edge[J] - gain
+                    D1 = M[aj, s1] + M[s0, bjn] - edge[J] - gain + inner
+                if first0 or D0 < m0:
+                    m0, i0, j0, first0 = D0, i, J, False
+                if first1 or D1 < m1:
+                    m1, i1, j1, first1 = D1, i, J, False
+        if m0 < bd:
+            bd, bi, bL, bj, brev = m0, i0, L, j0, False
+        if m1 < bd:
+            bd, bi, bL, bj, brev = m1, i1, L, j1, True
     return bd, bi, bL, bj, brev
