@@ -1,6 +1,7 @@
 """The first run of a fresh install: numba compiles stiffpose's kernels (closed-form IK, the chain walk,
-box distances, singularity measures, the job's move times and linear moves) once and keeps them in its cache (``cache=True``: ``__pycache__``
-beside the sources, or ``$NUMBA_CACHE_DIR``); later runs load them.  A command that finds them missing
+box distances, singularity measures, the job's move times, linear moves and tour polish) once and keeps
+them in its cache (``cache=True``: ``__pycache__`` beside the sources, or ``$NUMBA_CACHE_DIR``); later runs
+load them.  A command that finds them missing
 from the cache says so before it starts; ``python -m stiffpose.cli.kernels`` compiles them at install
 time (docs/file-formats.md, "The first run").
 """
