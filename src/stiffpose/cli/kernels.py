@@ -1,6 +1,7 @@
 """The first run of a fresh install: numba compiles stiffpose's kernels (closed-form IK, the chain walk,
-box distances, singularity measures, the job's move times and linear moves) once and keeps them in its cache (``cache=True``: ``__pycache__``
-beside the sources, or ``$NUMBA_CACHE_DIR``); later runs load them.  A command that finds them missing
+box distances, singularity measures, the job's move times, linear moves and tour polish) once and keeps
+them in its cache (``cache=True``: ``__pycache__`` beside the sources, or ``$NUMBA_CACHE_DIR``); later runs
+load them.  A command that finds them missing
 from the cache says so before it starts; ``python -m stiffpose.cli.kernels`` compiles them at install
 time (docs/file-formats.md, "The first run").
 """
@@ -17,7 +18,8 @@ CORE = (("stiffpose.kinematics.opw_kernels", "check_poses"), ("stiffpose.kinemat
         ("stiffpose.kinematics.fast", "_walk"), ("stiffpose.collision.boxes", "box_box"),
         ("stiffpose.collision.boxes", "points_box"), ("stiffpose.collision.sphere_kernels", "box_gaps"),
         ("stiffpose.collision.sphere_kernels", "pair_gaps"), ("stiffpose.analysis.measures_fast", "measures"),
-        ("stiffpose.job.kernels", "slowest_joint"), ("stiffpose.job.kernels", "least"), ("stiffpose.job.kernels", "follow"))
+        ("stiffpose.job.kernels", "slowest_joint"), ("stiffpose.job.kernels", "least"), ("stiffpose.job.kernels", "follow"),
+        ("stiffpose.job.kernels", "or_opt"))
 #: what the note says the compile takes (docs/file-formats.md: measured on the 2-core test machine)
 COMPILE_S = "30–90 s, once"
 
