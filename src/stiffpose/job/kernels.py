@@ -117,7 +117,7 @@ def least(K, cap, Q0, Q1, add0, add1, flip_cost, left, X):
             add = flip_cost if add0[i] != add1[b] else 0.0
             if add > bound:                           # every time is ≥ 0: the sum is ≥ add
                 continue
-            worst = -1.0                              # _joints written out (numba runs it ~4× faster so)
+            worst = -1.0                              # _joints written out: a call, even inline="always", ran 2–4× slower
             nan = False
             for k in range(n - 1, -1, -1):
                 D = abs(Q1[b, k] - Q0[i, k])
