@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from stiffpose.collision.geometry import load_mesh
+from stiffpose.collision.geometry import fcl_transform, load_mesh, make_body
 from stiffpose.frames import transform
 from stiffpose.threadlocal import per_thread
 
@@ -27,7 +27,6 @@ END_INSETS = (0.0, 0.05, 0.15, 0.3)
 def _cylinder(radius: float, t0: float, t1: float, P_tcp_mesh):
     """An FCL cylinder about the TCP's z from ``t0`` to ``t1`` [m], in the mesh's frame."""
     import fcl
-    from stiffpose.collision.geometry import fcl_transform
     T = np.linalg.inv(P_tcp_mesh) @ transform(np.eye(3), [0.0, 0.0, 0.5 * (t0 + t1)])
     return fcl.CollisionObject(fcl.Cylinder(float(radius), float(t1 - t0)), fcl_transform(T))
 
@@ -65,26 +64,23 @@ def mesh_core(path: str, scale: tuple, P_tcp_mesh: tuple) -> tuple | None:
     (0.031, -0.0119, -0.0006)
     """
     import fcl
-    import trimesh
     m = load_mesh(path, scale)
     if not m.is_watertight:
         return None
     P = np.asarray(P_tcp_mesh, float).reshape(4, 4)
     v = np.asarray(m.vertices, float) @ P[:3, :3].T + P[:3, 3]                  # vertices, TCP frame
     t = np.linspace(v[:, 2].min(), v[:, 2].max(), AXIS_SAMPLES + 2)[1:-1]
-    pts = np.c_[np.zeros((len(t), 2)), t]
-    inside = trimesh.Trimesh(v, m.faces, process=False).contains(pts)
+    P_mesh_tcp = np.linalg.inv(P)
+    pts = np.c_[np.zeros((len(t), 2)), t] @ P_mesh_tcp[:3, :3].T + P_mesh_tcp[:3, 3]   # the axis, mesh frame
+    inside = m.contains(pts)
     if not inside.any():
         return None
     runs = np.flatnonzero(np.diff(np.r_[0, inside.astype(int), 0]))             # starts and ends of runs
     a, b = max(zip(runs[::2], runs[1::2]), key=lambda r: r[1] - r[0])
     step = t[1] - t[0] if len(t) > 1 else 0.0
     ta, tb = t[a] - step, t[b - 1] + step                                      # the run, widened to its bounds
-    bvh = fcl.BVHModel()
-    bvh.beginModel(len(m.vertices), len(m.faces))
-    bvh.addSubModel(np.asarray(m.vertices, float), np.asarray(m.faces, np.int64))
-    bvh.endModel()
-    bvh = fcl.CollisionObject(bvh, fcl.Transform())
+    exact = make_body("", 0, -1, np.eye(4), mesh=path, scale=scale).exact     # the body's own FCL mesh (shared)
+    bvh = fcl.CollisionObject(exact, fcl.Transform())
     r_hi = float(np.hypot(v[:, 0], v[:, 1]).max())
     best = None
     for f in END_INSETS:
@@ -99,7 +95,7 @@ def mesh_core(path: str, scale: tuple, P_tcp_mesh: tuple) -> tuple | None:
     if best is None:
         return None
     r, t0, t1 = best[0] - INSET, best[1], best[2]
-    centre = np.linalg.inv(P) @ np.r_[0.0, 0.0, 0.5 * (t0 + t1), 1.0]
+    centre = P_mesh_tcp @ np.r_[0.0, 0.0, 0.5 * (t0 + t1), 1.0]
     if not (m.contains(centre[None, :3])[0] and _gap(bvh, _cylinder(r, t0, t1, P)) > INSET):
         return None                                           # the proof: inside, and clear of every triangle
     return float(r), float(t0), float(t1)
