@@ -52,6 +52,7 @@ def test_the_flange_core_is_inside_the_flange_mesh(cell):
     import trimesh
     r, t0, t1 = core_cylinders(cell.collision())[2]
     assert 0.0305 < r < 0.031 and 0.010 < t1 - t0 < 0.0125
+    assert r == pytest.approx(0.03096, abs=5e-6) and t1 - t0 == pytest.approx(0.01125, abs=5e-6)   # docs/posture.md
     _, meshes = oracle.urdf_model()
     mesh = trimesh.load(str(meshes["link_6"]), force="mesh")
     g = np.random.default_rng(5)
