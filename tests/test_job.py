@@ -168,6 +168,40 @@ def test_sweep_bound_holds_for_every_mesh_vertex():
         assert path.max() <= np.abs(q1 - q0) @ rho
 
 
+def test_a_pair_moves_apart_only_by_the_joints_between_its_bodies():
+    """docs: the conservative advancement of a path check (job.motion.check_path) lets a pair's distance
+    fall by Σ|Δq_j| ρ_j over the joints between its two bodies only (for an obstacle: the joints up to the
+    body).  On the URDF oracle's FK: the path of every vertex of link_2 … link_6 in the frame of
+    base_link … link_4 (the self pairs of the cell: two or more apart) along random segments stays within
+    that bound, and the scene's joints of each pair (body_joints) are the joints between them."""
+    import trimesh
+    from stiffpose.scenario import load_scenario
+    scene = load_scenario(CELL)
+    cs = scene.collision()
+    rho = cs.sweep_radii()
+    _, meshes = oracle.urdf_model()
+    verts = {ln: np.asarray(trimesh.load(str(p)).vertices) for ln, p in meshes.items()}
+    index = {f"link_{i}": i for i in range(1, 7)} | {"base_link": 0}
+    names = [b.name for b in cs.bodies]
+    g = np.random.default_rng(12)
+    r = scene.robot
+    pairs = [(a, b) for a in index for b in index if index[b] - index[a] >= 2]
+    for a, b in pairs:
+        between = np.zeros(6, bool)
+        between[index[a]:index[b]] = True                            # joints index[a] + 1 … index[b]
+        assert np.array_equal(cs.body_joints[names.index(a)] ^ cs.body_joints[names.index(b)], between), (a, b)
+    for _ in range(3):
+        q0, q1 = g.uniform(r.lower, r.upper) * 0.5, g.uniform(r.lower, r.upper) * 0.5
+        P = [oracle.link_poses(q0 + t * (q1 - q0)) for t in np.linspace(0, 1, 200)]
+        for a, b in pairs:
+            X = np.stack([(np.linalg.inv(p[a]) @ p[b])[:3, :3] @ verts[b].T + (np.linalg.inv(p[a]) @ p[b])[:3, 3:4]
+                          for p in P])                                # (200, 3, V): b's vertices in a's frame
+            path = np.linalg.norm(np.diff(X, axis=0), axis=1).sum(axis=0)
+            bound = (np.abs(q1 - q0) * rho)[index[a]:index[b]].sum()
+            assert path.max() <= bound, (a, b)
+            assert bound < np.abs(q1 - q0) @ rho or index[a] == 0    # tighter than the whole arm's travel
+
+
 def test_joint_moves_are_checked_along_the_path():
     from stiffpose.job.motion import check_joint_move
     from stiffpose.scenario import load_scenario
@@ -288,6 +322,30 @@ def test_path_check_agrees_with_exact_checks_at_every_sample():
             assert chk.samples == plain + 1
         outcomes.add(chk.ok)
     assert outcomes == {True, False}                          # the sample has both kinds of segment
+
+
+def test_path_check_agrees_with_exact_checks_where_the_wrist_folds():
+    """The same on segments that fold the wrist onto the forearm (J5 from 1.6–2.4 to 1.8–2.6 rad, J4 and
+    J6 turning): self pairs decide, whose distance only J5 and J6 change — the same first colliding sample
+    as every sample checked exactly, and blocks met in the middle of a segment, not only at its start."""
+    from stiffpose.job.motion import check_path, densify
+    from stiffpose.scenario import load_scenario
+    scene = load_scenario(CELL)
+    cs = scene.collision()
+    g = np.random.default_rng(1)
+    inside = 0
+    for _ in range(24):
+        a = np.array([0.0, 0.2, -0.3, g.uniform(-1, 1), g.uniform(1.6, 2.4), g.uniform(-3, 3)])
+        b = a + np.r_[g.normal(0, 0.05, 3), g.normal(0, 0.3, 3)]
+        b[4] = g.uniform(1.8, 2.6)
+        S, _ = densify(scene, np.stack([a, b]))
+        plain = next((i for i, q in enumerate(S) if not cs.feasible(q)), -1)
+        chk = check_path(scene, np.stack([a, b]))
+        assert chk.ok == (plain < 0) and (chk.ok or chk.samples == plain + 1)
+        if not chk.ok:
+            assert chk.pair[0] == "link_4"                    # a self pair: link_4 with link_6 or the tool
+            inside += plain > 0
+    assert inside >= 3
 
 
 def test_a_hole_s_own_depth_sets_its_feed():

@@ -1,14 +1,16 @@
 """The job's compiled kernels (:mod:`stiffpose.job.kernels`) against numpy references written out here:
 the least move cost between two holes' candidates is the minimum of the whole cost table, and a linear
 move followed from the closed-form branches is the path chosen among ``robot.ik``'s every winding —
-both bit for bit (the job's answers must not move)."""
+both bit for bit (the job's answers must not move); the 2π windings of one move follow the first one's
+poses (the same bodies in the same places), each from its own start."""
 
 import numpy as np
 import pytest
 
 import stiffpose as sp
 from stiffpose.job.linear import MAX_JOINT_STEP, linear_paths
-from stiffpose.job.sequence import Candidates, MoveTables
+from stiffpose.job.sequence import Candidates
+from stiffpose.job.tables import MoveTables
 from stiffpose.job.timing import least_cost, limits_of, move_times
 from stiffpose.robot import data_root
 
@@ -48,7 +50,7 @@ def test_linear_moves_are_the_every_winding_choice_to_the_bit(job_postures, offs
     """The standoff (5 cm back), the feed (1 cm in) and a 40 cm retreat, which leaves the reach of some
     branches (failures met, asserted): the same paths, the same stops, with the reasons' joint steps."""
     robot, cands = job_postures
-    fails = 0
+    fails = twins = 0
     for c in cands:
         T = robot.fk(c.q)
         T[:, :3, 3] += offset * np.asarray(c.optimum.axis, float)
@@ -58,12 +60,17 @@ def test_linear_moves_are_the_every_winding_choice_to_the_bit(job_postures, offs
         steps = np.linspace(0.0, 1.0, max(2, int(np.ceil(L.max() / 0.002 - 1e-9)) + 1))
         Ts = np.repeat(T[:, None], len(steps), axis=1)
         Ts[:, :, :3, 3] = T0[:, None, :3, 3] + steps[None, :, None] * (T[:, :3, 3] - T0[:, :3, 3])[:, None]
-        path, fail = every_winding_paths(robot, c.q, Ts)
+        # a winding of an earlier move (start equal after wrapping, the same end) is followed on its poses
+        w = np.angle(np.exp(1j * c.q))
+        rep = [next(j for j in range(k + 1) if np.abs(w[j] - w[k]).max() < 1e-9
+                    and np.abs(T[j, :3] - T[k, :3]).max() < 1e-9) for k in range(len(c.q))]
+        path, fail = every_winding_paths(robot, c.q, Ts[rep])
+        twins += sum(j != k for k, j in enumerate(rep))
         for k, p in enumerate(got):
             n = len(steps) if fail[k] < 0 else fail[k]
             assert p.ok == (fail[k] < 0) and p.q.tobytes() == path[k, :n].tobytes()
             fails += not p.ok
-    assert (fails > 0) == (offset == -0.4)
+    assert (fails > 0) == (offset == -0.4) and twins > 0
 
 
 def test_the_least_cost_is_the_cost_table_s_minimum_to_the_bit(robot):

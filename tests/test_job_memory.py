@@ -11,7 +11,8 @@ import numpy as np
 from big_job import held_nbytes
 
 from stiffpose.job import timing
-from stiffpose.job.sequence import Candidates, MoveTables, sequence
+from stiffpose.job.sequence import Candidates, sequence
+from stiffpose.job.tables import MoveTables
 from stiffpose.job.timing import limits_of, move_times, rest_to_rest
 
 

@@ -303,7 +303,8 @@ def test_a_tolerance_widens_the_candidates_and_buys_cycle_time(cell):
     here from the URDF) within the bound, the candidate sets growing, and the exact order × choice cycle
     never longer; at 17 % F1's front posture (18.41 µm, 16.7 % above its back-branch optimum) joins and
     the configuration changes drop from 2 to 0."""
-    from stiffpose.job.sequence import hole_candidates, move_tables, sequence
+    from stiffpose.job.sequence import hole_candidates, sequence
+    from stiffpose.job.tables import move_tables
     from stiffpose.job.timing import limits_of
     prob = sp.load_problem("drill_job")
     holes = [h for h in prob.holes if h.name in ("A3", "B2", "F1", "F2", "C1")]
@@ -328,7 +329,8 @@ def test_a_larger_flip_cost_never_gives_more_flips_on_the_bundled_job(drill_job_
     """The bundled job's 12 holes (order and ladder alternating, not the exact search): the flips of the
     chosen order and postures never grow with the flip cost; every hole at its own optimum keeps F1 on
     the back branch, so at least two changes (into it and home)."""
-    from stiffpose.job.sequence import REL_EPS, move_tables, sequence
+    from stiffpose.job.sequence import REL_EPS, sequence
+    from stiffpose.job.tables import move_tables
     jp = drill_job_result.plan
     cands = list(jp.candidates)
     lim = jp.limits

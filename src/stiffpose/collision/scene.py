@@ -33,6 +33,7 @@ from stiffpose.collision import clearance, distance
 from stiffpose.collision.distance import HULL_SLACK
 from stiffpose.collision.geometry import ADJACENT, Body, fcl_transform, make_body
 from stiffpose.collision.objects import ClearanceReport, LazyObjects
+from stiffpose.collision.sweep import body_joints, sweep_radii
 
 __all__ = ["CollisionScene"]
 
@@ -62,8 +63,10 @@ class CollisionScene:
         self._place = np.stack([(r.meshes[b.mesh_index].T_body_mesh if b.mesh_index >= 0 else T_tool0)
                                 @ b.T_local for b in self.bodies]) if self.bodies else np.zeros((0, 4, 4))
         self._prepare_spheres()
-        self._sweep = self._sweep_bound()
+        self._sweep = sweep_radii(r.chain.F, self._frame_of, self._place, self.bodies)
         self._sweep.setflags(write=False)
+        #: ``(B, n)`` bool, read-only: the joints that move each body (:func:`~stiffpose.collision.sweep.body_joints`)
+        self.body_joints = body_joints(self._frame_of, r.n)
         from stiffpose.collision.core import core_cylinders
         from stiffpose.collision.drill import drill_core
         cores = core_cylinders(self, named=True)
@@ -128,25 +131,8 @@ class CollisionScene:
         farther than ρ_j from joint j's axis, in any posture.  So a joint-space segment of Δq moves no
         point more than ``Σ_j |Δq_j| ρ_j``.
 
-        Bound: a body moved by joint b has its frame origin on axis b, within Σ_{i=j}^{b−1} ‖t(F_i)‖ of
-        axis j's origin (the chain's rigid offsets), and its covering spheres within r_b of that origin.
-        """
+        (:func:`~stiffpose.collision.sweep.sweep_radii`: the bound.)"""
         return self._sweep
-
-    def _sweep_bound(self) -> np.ndarray:
-        F = self.robot.chain.F
-        step = np.linalg.norm(F[:, :3, 3], axis=1)                       # (n,) offset after each joint
-        n = self.robot.n
-        rad = np.zeros(n + 1)                                             # per body frame: reach of its geometry
-        for b, body in enumerate(self.bodies):
-            f = int(self._frame_of[b])
-            c = self._place[b][:3, :3] @ body.centres.T + self._place[b][:3, 3:4]
-            rad[f] = max(rad[f], float((np.linalg.norm(c, axis=0) + body.radii).max()))
-        rho = np.zeros(n)
-        for j in range(1, n + 1):                                         # joint j moves frames j … n
-            for f in range(j, n + 1):
-                rho[j - 1] = max(rho[j - 1], step[j - 1:f - 1].sum() + rad[f]) if rad[f] > 0 else rho[j - 1]
-        return rho
 
     # ------------------------------------------------------------------ broad phase
     def _prepare_spheres(self):

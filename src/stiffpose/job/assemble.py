@@ -12,6 +12,7 @@ import numpy as np
 
 from stiffpose.analysis.objectives import robot_interval
 from stiffpose.errors import InfeasibleError
+from stiffpose.frames import wrap_angle
 from stiffpose.job.compensate import compensate
 from stiffpose.job.linear import linear_paths
 from stiffpose.job.motion import check_path
@@ -47,26 +48,44 @@ def standoffs(robot, cands: Candidates, hole, process):
                        cands.optimum), [(up[k].q, down[k].q) for k in keep])
 
 
-def process_moves(scene, feed_scene, name, up, down, process, hole, limits, index):
+def process_moves(scene, feed_scene, name, up, down, process, hole, limits, index, verdicts=None):
     """The approach, feed, retract and depart of one hole (``up``: the joint path surface → standoff,
     ``down``: surface → bottom), each checked along its path (``feed_scene``: the cell with clearance 0,
     for the moves inside the part) and timed with the linear-move profile at its process speed (lower if a
     joint would exceed its velocity limit); a collision raises :class:`InfeasibleError` naming the pair.
     The retract runs the feed's path backwards and the depart the approach's: the same segments in the
     same scene, so the check that proved a path free (every sample clear, no point moving more than
-    half the clearance between two) proves its reverse — each path is checked once, going in."""
+    half the clearance between two) proves its reverse — each path is checked once, going in.
+    ``verdicts``: the checks already made, by :func:`path_key` (a 2π winding of a path moves the same
+    bodies through the same places: its check is that path's), filled here."""
     depth = process.depth_of(hole)
+    verdicts = {} if verdicts is None else verdicts
     out = []
     for kind, path, sc, speed, L in (("approach", up[::-1], scene, process.approach_speed, process.standoff),
                                      ("feed", down, feed_scene, process.feed_speed, depth),
                                      ("retract", down[::-1], feed_scene, process.retract_speed, depth),
                                      ("depart", up, scene, process.retract_speed, process.standoff)):
-        chk = check_path(sc, path) if kind in ("approach", "feed") else None     # retract, depart: reversed
-        if chk is not None and not chk.ok:
-            raise InfeasibleError(f"{name}: the {kind} collides: {chk.pair[0]} ↔ {chk.pair[1]}")
+        if kind in ("approach", "feed"):                                   # retract, depart: reversed
+            key = (kind, path_key(path))
+            if key not in verdicts:
+                verdicts[key] = check_path(sc, path)
+            chk = verdicts[key]
+            if not chk.ok:
+                raise InfeasibleError(f"{name}: the {kind} collides: {chk.pair[0]} ↔ {chk.pair[1]}")
         v = linear_speed(path, L, speed, limits.velocity)
         out.append(Move(kind, f"{name} {kind}", path, path[-1], linear_move_time(limits, L, v), L, v, hole=index))
     return out
+
+
+def path_key(path) -> bytes:
+    """The key of a joint path ``(m, n)`` [rad] up to 2π windings: every joint wrapped into (−π, π],
+    rounded to 1e-9 rad.
+
+    >>> p = np.array([[0.1, 3.0], [0.2, 3.1]])
+    >>> path_key(p) == path_key(p + [0.0, -2 * np.pi]), path_key(p) == path_key(p + 1e-6)
+    (True, False)
+    """
+    return (np.round(wrap_angle(np.asarray(path, float)), 9) + 0.0).tobytes()          # + 0.0: −0 and 0 alike
 
 
 @dataclass(frozen=True, eq=False)
@@ -92,8 +111,10 @@ def build(scene, holes, stand, lines, optima, seq, vias_of, home, limits, proces
     """The moves of ``seq`` (a :class:`~stiffpose.job.sequence.Sequence` over ``holes`` with candidates
     ``stand`` and linear paths ``lines``) and ``vias_of`` (:func:`~stiffpose.job.transitions.choose`),
     the compensated drilling postures and the cycle; ``hole_plan`` the HolePlan class; ``checked`` a
-    dict of linear moves already checked (keyed by the hole and the joint paths themselves, so that the
-    job, its alternative and its baselines check a hole's process moves from one posture once);
+    dict of linear moves already built (keyed by the hole and the joint paths themselves, so that the
+    job, its alternative and its baselines build a hole's process moves from one posture once) and,
+    under ``"verdicts"``, of the paths' checks (:func:`process_moves`: a winding of a posture checked
+    once);
     ``reports`` a dict of the exact clearance reports already made, ``q.tobytes()`` → ``(clearance [m],
     closest pair)`` (the planner's verified optima, and what an earlier plan reported; shared between
     plans, filled here): a surface posture already verified is not measured again.  A linear move that
@@ -121,7 +142,7 @@ def build(scene, holes, stand, lines, optima, seq, vias_of, home, limits, proces
             if ck not in checked:
                 try:
                     checked[ck] = process_moves(scene, feed_scene, name_of(b), *lines[b][j], process, holes[b],
-                                                limits, 0)
+                                                limits, 0, checked.setdefault("verdicts", {}))
                 except InfeasibleError as exc:
                     raise ProcessBlocked(b, j, str(exc)) from None
             moves += [replace(m, hole=pos[b]) for m in checked[ck]]

@@ -18,7 +18,8 @@ import numpy as np
 
 from stiffpose.errors import InfeasibleError
 from stiffpose.job.assemble import ProcessBlocked, build, standoffs
-from stiffpose.job.sequence import REL_EPS, Candidates, move_tables
+from stiffpose.job.sequence import REL_EPS, Candidates
+from stiffpose.job.tables import move_tables
 from stiffpose.job.transitions import choose
 from stiffpose.planning.candidates import sample, screen
 from stiffpose.planning.search import free_postures

@@ -1,6 +1,6 @@
 """The exact order and choice for a few holes: Held–Karp over (holes visited, last candidate posture),
 the generalised travelling salesman of one posture per hole — every hole order × every choice, without
-enumerating them.  Costs are the :class:`~stiffpose.job.sequence.MoveTables`' (move times plus the
+enumerating them.  Costs are the :class:`~stiffpose.job.tables.MoveTables`' (move times plus the
 flip cost of each configuration change, home → … → home); with ``max_flips`` the states also count
 the changes made so far.  ``2^N`` subsets: used up to :data:`EXACT_MAX` holes."""
 
@@ -19,7 +19,8 @@ def exact_sequence(tables, max_flips: int | None = None) -> tuple[list[int], lis
     ``max_flips`` times.
 
     >>> from types import SimpleNamespace
-    >>> from stiffpose.job.sequence import Candidates, MoveTables
+    >>> from stiffpose.job.sequence import Candidates
+    >>> from stiffpose.job.tables import MoveTables
     >>> from stiffpose.job.timing import MotionLimits
     >>> c = [Candidates(np.array([[x]]), np.zeros(1), np.zeros(1, int), None) for x in (2.0, 1.0)]
     >>> t = MoveTables(c, [0.0], MotionLimits([1.0], [1e3], [1e9]))

@@ -104,7 +104,7 @@ def _limited(start, edges, end, flips, L: int):
 
 def order_ladder(order, tables, max_flips=None):
     """:func:`shortest_path` over the holes of ``order`` with the costs of ``tables`` (a
-    :class:`~stiffpose.job.sequence.MoveTables`): home → each hole's candidates → home, at most
+    :class:`~stiffpose.job.tables.MoveTables`): home → each hole's candidates → home, at most
     ``max_flips`` configuration changes when given."""
     start, end = tables.home(order[0])[0], tables.home(order[-1])[1]
     edges = [tables.pair(a, b) for a, b in zip(order[:-1], order[1:])]
@@ -117,7 +117,7 @@ def order_ladder(order, tables, max_flips=None):
 
 def legs(tables, order, choice) -> tuple[np.ndarray, int]:
     """The joint-move times ``(N + 1,)`` [s] home → first, …, last → home of ``order`` with ``choice``
-    (candidate per hole, by hole index) under ``tables`` (a :class:`~stiffpose.job.sequence.MoveTables`),
+    (candidate per hole, by hole index) under ``tables`` (a :class:`~stiffpose.job.tables.MoveTables`),
     and its configuration changes (home included)."""
     k = [choice[h] for h in order]
     mt = np.array([tables.home_times(order[0])[0][k[0]]]

@@ -58,7 +58,12 @@ def linear_paths(robot, Q_start, T_end, step: float = STEP) -> list[LinearPath]:
     if robot.opw is None:                        # numerical IK: each step from the previous one's solution
         return _followed(robot, Q0, T, s, L)
     from stiffpose.job.kernels import follow
-    x, ok = opw_branches(robot.chain, robot.opw, robot.opw_frames, robot.lower, robot.upper, T)   # (K, m, 8, n)
+    # the 2π windings of one start with one end are one move of the same bodies: its poses' closed-form
+    # branches are computed once (on the first one's poses), each winding follows them from its own start
+    first, inv = twins(Q0, T_end)
+    x, ok = opw_branches(robot.chain, robot.opw, robot.opw_frames, robot.lower, robot.upper, T[first])
+    if len(first) < K:
+        x, ok = x[inv], ok[inv]                                        # (K, m, 8, n), (K, m, 8)
     path, best, fail = np.empty((K, m, Q0.shape[1])), np.empty((K, m)), np.empty(K, np.int64)
     follow(x, ok, np.ascontiguousarray(Q0), np.ascontiguousarray(robot.lower, float),
            np.ascontiguousarray(robot.upper, float), WIND_TOL, MAX_JOINT_STEP, path, best, fail)
@@ -72,6 +77,27 @@ def linear_paths(robot, Q_start, T_end, step: float = STEP) -> list[LinearPath]:
             LinearPath(False, path[c, :fail[c]], float(L[c]), why[c]) for c in range(K)]
 
 
+def twins(Q0, T_end) -> tuple[np.ndarray, np.ndarray]:
+    """``(first (U,), inv (K,))``: the moves of ``Q0 (K, n)`` [rad] to ``T_end (K, 4, 4)`` that are one
+    move — starts equal to 1e-9 rad after wrapping every joint into (−π, π] (2π windings of one posture),
+    ends equal to 1e-9 — the first of each (``first``, in the order of the moves) and each move's
+    (``inv``: ``first[inv[k]]`` is the move k's twin, itself when it has none).
+
+    >>> q = np.array([[0.1, 0.2], [0.1, 0.2 - 2 * np.pi], [0.3, 0.2]])
+    >>> T = np.repeat(np.eye(4)[None], 3, axis=0)
+    >>> [a.tolist() for a in twins(q, T)]
+    [[0, 2], [0, 0, 1]]
+    """
+    K = len(Q0)
+    key = np.concatenate([np.round(wrap_angle(Q0), 9), np.round(np.asarray(T_end)[:, :3, :].reshape(K, -1), 9)],
+                         axis=1) + 0.0                                      # + 0.0: −0 and 0 alike
+    _, first, inv = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    order = np.argsort(first, kind="stable")                                # keys in the moves' order
+    rank = np.empty_like(order)
+    rank[order] = np.arange(len(order))
+    return first[order], rank[np.ravel(inv)]
+
+
 def _followed(robot, Q0, T, s, L) -> list[LinearPath]:
     """:func:`linear_paths` of a robot without closed-form IK: LM follows each move from its start
     (:func:`~stiffpose.kinematics.follow`), a step that does not converge or moves a joint by more than
@@ -79,10 +105,8 @@ def _followed(robot, Q0, T, s, L) -> list[LinearPath]:
     from stiffpose.kinematics import follow
     # windings of one solution (the same moves) are followed once: q moves by the same steps
     base = wrap_angle(Q0)
-    key = np.concatenate([np.round(base, 9), np.round(T[:, -1, :3, :].reshape(len(Q0), -1), 9)], axis=1)
-    _, first, inv = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    first, inv = twins(Q0, T[:, -1])
     qf, okf = follow(robot.chain, base[first], T[first], max_step=MAX_JOINT_STEP)
-    inv = inv.ravel()
     q, ok = qf[inv] + (Q0 - base)[:, None], okf[inv]
     out = []
     for c in range(len(Q0)):

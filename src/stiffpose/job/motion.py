@@ -68,9 +68,11 @@ def check_path(scene, Q, rho=None) -> MoveCheck:
     interpolated joint path) for collisions along its whole length.
 
     Every sample is proven clear: by its sphere bound, or by a pair distance (hull, else exact mesh)
-    measured at an earlier sample minus the largest travel since (conservative advancement: a pair at
-    distance d stays above ``d − travel`` for an obstacle, ``d − 2·travel`` between two moving bodies),
-    or by the exact meshes at that sample."""
+    measured at an earlier sample minus the largest travel since of the joints that move the pair's
+    bodies apart (conservative advancement: a pair at distance d stays above ``d − Σ_j |Δq_j| ρ_j`` over
+    the joints that move the body for an obstacle, or one of the two bodies and not the other between
+    two moving bodies — :func:`~stiffpose.collision.sweep.body_joints`), or by the exact meshes at that
+    sample.  Which samples are measured changes no verdict: a skipped sample is one proven clear."""
     cs = scene.collision()
     rho = cs.sweep_radii() if rho is None else rho
     S, step = densify(scene, Q, rho)
@@ -85,21 +87,27 @@ def _first_blocked(cs, S, rho):
     """``(index, pair)`` of the first sample of ``S (m, n)`` not proven clear (``(m, ())`` when all are)."""
     poses = cs.body_poses(S)                        # the bounds' poses, and the pairs' when they must be measured
     lo, ls = cs.lower_bounds(S, poses=poses)
-    travel = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(S, axis=0)) @ rho)])
+    step = np.abs(np.diff(S, axis=0)) * rho         # (m − 1, n): each joint's share of the travel bound
+    travels = {}                                    # joints moving a pair apart → the travel from sample 0
     objs = {}                                       # sample → its bodies' FCL objects by kind, built once
     first, who = len(S), ()
-    for static, B, thr, f in ((True, lo, cs.clearance, 1.0), (False, ls, 0.0, 2.0)):
+    for static, B, thr, pairs in ((True, lo, cs.clearance, cs.obstacle_pairs), (False, ls, 0.0, cs.self_pairs)):
         fail = ~((B >= thr) & (B > 0))                                   # samples the spheres do not clear
         for k in np.flatnonzero(fail.any(axis=0)):
             todo = np.flatnonzero(fail[:, k])
+            a, b = pairs[k]
+            moves = cs.body_joints[a] if static else cs.body_joints[a] ^ cs.body_joints[b]
+            key = moves.tobytes()
+            if key not in travels:
+                travels[key] = np.concatenate([[0.0], np.cumsum(step[:, moves].sum(axis=1))])
+            travel = travels[key]
             i = int(todo[0])
             while i < first:
                 d = cs.pair_bound(poses[i], int(k), static, thr, objs.setdefault(i, {}))
                 if not (d >= thr and d > 0):
-                    a, b = (cs.obstacle_pairs if static else cs.self_pairs)[k]
                     first, who = i, (cs.bodies[a].name, (cs.static if static else cs.bodies)[b].name)
                     break
-                nxt = todo[todo >= np.searchsorted(travel, travel[i] + (d - thr) / f, side="left")]
+                nxt = todo[todo >= np.searchsorted(travel, travel[i] + (d - thr), side="left")]
                 nxt = nxt[nxt > i]
                 if not len(nxt):
                     break

@@ -1,6 +1,6 @@
-"""The cache of :class:`~stiffpose.job.sequence.MoveTables`' candidate-pair tables, bounded in bytes.
+"""The cache of :class:`~stiffpose.job.tables.MoveTables`' candidate-pair tables, bounded in bytes.
 
-The first hole order asks for the :data:`~stiffpose.job.sequence.NEAR` nearest holes' pairs of every
+The first hole order asks for the :data:`~stiffpose.job.tables.NEAR` nearest holes' pairs of every
 hole — 12 × 1000 tables of ~96 × 96 float64 (74 kB) on a 1000-hole job, ~0.9 GB if all were kept to the
 end of the planning (twice, with the alternative plan's tables).  The least recently used tables are
 dropped beyond :data:`PAIR_BYTES` and computed again when asked for (the same closed form: the same

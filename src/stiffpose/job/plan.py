@@ -28,7 +28,8 @@ from stiffpose.errors import InfeasibleError, InputError
 from stiffpose.job.assemble import ProcessBlocked, build, standoffs
 from stiffpose.job.baselines import alternative, baselines, drill_corridor, home_branch
 from stiffpose.job.program import ProcessIO
-from stiffpose.job.sequence import JOB_GAMMA_STEP, job_candidates, move_tables
+from stiffpose.job.sequence import JOB_GAMMA_STEP, job_candidates
+from stiffpose.job.tables import move_tables
 from stiffpose.job.timing import MotionLimits
 from stiffpose.job.transitions import HoleInfeasible, Routes, choose
 from stiffpose.planning.posture import plan_posture

@@ -126,7 +126,7 @@ def _name(holes, k):
 def choose(scene, holes, stand, home, limits, tables, routes: Routes | None = None, max_flips=None,
            progress=None, fixed=None):
     """Order, choice and every transition's via-points: ``(sequence, {(a, i, b, j): Vias})`` with hole
-    −1 = home; ``tables`` the :func:`~stiffpose.job.sequence.move_tables` (flip cost, blocked
+    −1 = home; ``tables`` the :func:`~stiffpose.job.tables.move_tables` (flip cost, blocked
     candidates), ``routes`` a :class:`Routes` shared between plans; ``fixed`` ``(order, choice)``: route
     that sequence as it is (a baseline) instead of choosing one.
 
