@@ -175,3 +175,27 @@ def test_obstacle_sphere_bounds_are_the_numpy_box_gaps_to_the_bit():
         d[:, :, j] = np.sqrt(np.einsum("ij,ij->i", gap, gap)).reshape(600, -1) - cs._rad[None, :]
     want = np.minimum.reduceat(d, cs._seg, axis=1)[:, cs._pair_o[:, 0], cs._pair_o[:, 1]]
     assert lo.shape == (600, len(cs.obstacle_pairs)) and lo.tobytes() == want.tobytes()
+
+
+def test_the_obstacle_clearance_is_the_report_s_and_the_oracle_s():
+    """CollisionScene.obstacle_clearance (what a job's holes report: the self pairs are proven free by
+    then) is the report's clearance and pair to the bit, and the least distance of the URDF oracle's
+    triangles (its own FK, every link and tool box against every obstacle) to 1e-6 m, at random postures
+    near the table and far from it."""
+    import oracle
+    cell = sp.load_scenario(CELL)
+    cs = cell.collision()
+    g = np.random.default_rng(21)
+    base = np.array([0.0, 0.4, -0.2, 0.0, -1.4, 0.0])
+    apart = 0
+    for k in range(10):
+        q = base + g.normal(0, 0.25 if k % 2 else 0.6, 6)
+        rep = cs.report(q)
+        d, pair = cs.obstacle_clearance(q)
+        assert (d, pair) == (rep.clearance, rep.closest)
+        ref = oracle.body_obstacle_distances(q, CELL)
+        assert d == pytest.approx(min(ref.values()), abs=1e-6)
+        if d > 1e-6:                                   # in contact several pairs are at 0
+            assert pair == min(ref, key=ref.get)
+            apart += 1
+    assert apart >= 4

@@ -25,29 +25,50 @@ def report(cs, q) -> ClearanceReport:
     >>> rep.ok, rep.closest, round(rep.clearance, 3)
     (True, ('link_1', 'floor'), 0.278)
     """
-    poses = cs.body_poses(q)
-    hull = cs.objects(poses, "hull")
-    ex = cs.objects(poses, "exact")
-    lo, ls = cs.lower_bounds(np.asarray(q, float)[None])
-
-    def minimum(pairs, static):
-        if not pairs:
-            return np.inf, ("", "")
-        sph = (lo if static else ls)[0]                  # sphere bounds: the visiting order
-        best, who = np.inf, ("", "")
-        for k in np.argsort(sph, kind="stable"):
-            if sph[k] > best:
-                break
-            i, j = pairs[k]
-            if cs.pair_distance(i, j, static, poses, hull, "hull") - HULL_SLACK > best:
-                continue
-            d = cs.pair_distance(i, j, static, poses, ex)
-            if d < best:
-                best = d
-                who = (cs.bodies[i].name, cs.static[j].name if static else cs.bodies[j].name)
-        return best, who
-
-    best, pair = minimum(cs.obstacle_pairs, True)
-    sbest, spair = minimum(cs.self_pairs, False)
+    poses, hull, ex, (lo, ls) = _prepared(cs, q)
+    best, pair = _minimum(cs, cs.obstacle_pairs, True, lo[0], poses, hull, ex)
+    sbest, spair = _minimum(cs, cs.self_pairs, False, ls[0], poses, hull, ex)
     return ClearanceReport(float(best), pair, float(sbest), spair,
                            bool(best >= cs.clearance and best > 0.0 and sbest > 0.0))
+
+
+def obstacle_clearance(cs, q) -> tuple[float, tuple]:
+    """``(clearance [m], (body, obstacle))`` of posture ``q (6,)``: :func:`report`'s least distance to an
+    obstacle and its pair, the same floats, without the self-distance (its exact mesh pairs — the wrist
+    against the forearm — are most of a report's time).
+
+    >>> import stiffpose as sp
+    >>> cell = sp.load_scenario(sp.robot.data_root() / "scenarios/cells/m10ia_drilling_cell.toml")
+    >>> d, pair = obstacle_clearance(cell.collision(), np.zeros(6))
+    >>> pair, round(d, 3)
+    (('link_1', 'floor'), 0.278)
+    """
+    poses, hull, ex, (lo, _) = _prepared(cs, q)
+    best, pair = _minimum(cs, cs.obstacle_pairs, True, lo[0], poses, hull, ex)
+    return float(best), pair
+
+
+def _prepared(cs, q):
+    """The poses, the lazy hull and exact FCL objects and the sphere bounds of posture ``q``."""
+    poses = cs.body_poses(q)
+    return poses, cs.objects(poses, "hull"), cs.objects(poses, "exact"), cs.lower_bounds(np.asarray(q, float)[None])
+
+
+def _minimum(cs, pairs, static, sph, poses, hull, ex):
+    """The least exact distance over ``pairs`` and its pair's names: pairs in order of their sphere bounds
+    ``sph``, passed over when their hull distance is above the least so far, done when the next sphere
+    bound is."""
+    if not pairs:
+        return np.inf, ("", "")
+    best, who = np.inf, ("", "")
+    for k in np.argsort(sph, kind="stable"):
+        if sph[k] > best:
+            break
+        i, j = pairs[k]
+        if cs.pair_distance(i, j, static, poses, hull, "hull") - HULL_SLACK > best:
+            continue
+        d = cs.pair_distance(i, j, static, poses, ex)
+        if d < best:
+            best = d
+            who = (cs.bodies[i].name, cs.static[j].name if static else cs.bodies[j].name)
+    return best, who

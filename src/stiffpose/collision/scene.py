@@ -302,3 +302,8 @@ class CollisionScene:
         """Exact clearance and self-distance of posture ``q (6,)``
         (:func:`stiffpose.collision.clearance.report`, with an example)."""
         return clearance.report(self, q)
+
+    def obstacle_clearance(self, q) -> tuple[float, tuple]:
+        """``(clearance [m], (body, obstacle))`` of posture ``q (6,)``: :meth:`report`'s first two fields
+        alone (:func:`stiffpose.collision.clearance.obstacle_clearance`, with an example)."""
+        return clearance.obstacle_clearance(self, q)

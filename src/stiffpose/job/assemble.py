@@ -158,9 +158,8 @@ def build(scene, holes, stand, lines, optima, seq, vias_of, home, limits, proces
     for m, h in enumerate(order):
         k = seq.choice[h]
         key = Qh[m].tobytes()
-        if key not in reports:
-            rep = cs.report(Qh[m])
-            reports[key] = (float(rep.clearance), tuple(rep.closest))
+        if key not in reports:                     # the distance to the cell (self-collision: proven free)
+            reports[key] = cs.obstacle_clearance(Qh[m])
         clearance, closest = reports[key]
         plans.append(hole_plan(holes[h], Qh[m], stand[h].q[k], Qb[m], int(stand[h].branch[k]),
                                float(stand[h].objective[k]), float(optima[h].objective), comp.q_command[m],
