@@ -213,7 +213,7 @@ def _plan(scene, holes, home, limits, process, objective, say) -> JobPlan:
 
     optima = []
     for i, h in enumerate(holes):
-        o = plan_posture(scene, h, objective=objective, baselines=False)
+        o = plan_posture(scene, h, objective=objective, baselines=False, report=False)  # decided exactly, no report
         say("postures per hole", i + 1, len(holes))
         optima.append(o)
         if not o.status.answered:
@@ -238,9 +238,9 @@ def _plan(scene, holes, home, limits, process, objective, say) -> JobPlan:
     lap("candidates")
     moving, hb = scene.moving(), home_branch(r, home)
     routes, checked, blocked = Routes(), {}, set()
-    # the exact clearance reports the planner made (each optimum was verified): never measured again
-    reports = {np.asarray(optima[i].q, float).tobytes(): (float(optima[i].clearance), tuple(optima[i].closest))
-               for i in kept}
+    # the clearance reports of the surface postures drilled (the job's, its alternative's, its baselines'):
+    # each measured once (the optima are decided exactly without one: only the postures drilled report)
+    reports = {}
     while True:
         kept = [i for i in range(len(holes)) if i not in skipped]
         if not kept:
