@@ -171,13 +171,19 @@ def alternative(moving, scene, holes, stand, lines, optima, home, limits, proces
     """The job with every hole at its own optimum (within ``process.tolerance``): ``(summary, built)`` —
     its :func:`summary` (``executable`` False with the reason when it cannot be planned) and its
     :class:`~stiffpose.job.assemble.Built` plan, or ``(None, None)`` when it is the plan ``main`` itself."""
-    blocked = [(h, k) for h, c in enumerate(stand)
-               for k in np.flatnonzero(c.objective > optima[h].objective * (1 + process.tolerance) * (1 + REL_EPS))]
-    if not blocked:
+    keep = [np.flatnonzero(c.objective <= o.objective * (1 + process.tolerance) * (1 + REL_EPS))
+            for c, o in zip(stand, optima)]
+    if all(len(k) == len(c.q) for k, c in zip(keep, stand)):
         return None, None
+    blocked = []
+    if all(len(k) for k in keep):                  # the candidates kept, alone: the same plan as blocking the
+        stand = [Candidates(c.q[k], c.objective[k], c.branch[k], c.optimum) for c, k in zip(stand, keep)]
+        lines = [[ln[i] for i in k] for ln, k in zip(lines, keep)]            # others, on tables of their size
+    else:
+        blocked = [(h, int(k)) for h, c in enumerate(stand) for k in np.setdiff1d(np.arange(len(c.q)), keep[h])]
     try:
         built = _route(moving, scene, holes, stand, lines, optima, home, limits, process, routes, hole_plan,
-                       blocked=[(h, int(k)) for h, k in blocked], checked=checked, reports=reports)
+                       blocked=blocked, checked=checked, reports=reports)
     except InfeasibleError as exc:
         return {"executable": False, "reason": str(exc), "cycle_time_s": None, "flips": None}, None
     same = len(built.holes) == len(main.holes) and all(
