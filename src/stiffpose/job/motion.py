@@ -46,21 +46,21 @@ def _needed(scene, travel: float) -> int:
 
 def densify(scene, Q, rho=None) -> tuple[np.ndarray, float]:
     """The polyline ``Q (m, n)`` [rad] with samples inserted so that no body point moves more than half
-    the clearance between two; returns ``(samples (M, n), the largest such travel bound [m])``."""
+    the clearance between two; returns ``(samples (M, n), the largest such travel bound [m])``.  Segment
+    ``a → b`` of ``k`` steps gets ``a + f (b − a)`` for ``f`` in ``linspace(0, 1, k + 1)[1:]``."""
     cs = scene.collision()
     rho = cs.sweep_radii() if rho is None else rho
     Q = np.atleast_2d(np.asarray(Q, float))
-    out, step, frac = [Q[:1]], 0.0, {}
-    for a, b in zip(Q[:-1], Q[1:]):
-        dq = b - a
-        travel = float(np.abs(dq) @ rho)
-        k = _needed(scene, travel) - 1
-        f = frac.get(k)
-        if f is None:                             # the segments of a path mostly share their k
-            f = frac[k] = np.linspace(0.0, 1.0, k + 1)[1:, None]
-        out.append(a + f * dq)
-        step = max(step, travel / k)
-    return np.concatenate(out), step
+    if len(Q) < 2:
+        return Q.copy(), 0.0
+    dQ = Q[1:] - Q[:-1]
+    travel = np.abs(dQ) @ rho                                  # (m − 1,) each segment's bound [m]
+    half = max(scene.clearance, 1e-3) / 2                     # a 0 clearance still gets 0.5 mm steps
+    k = np.maximum(MIN_SAMPLES, np.ceil(travel / half).astype(int) + 1) - 1
+    f = {int(c): np.linspace(0.0, 1.0, c + 1)[1:] for c in np.unique(k)}      # the segments share few k
+    F = np.concatenate([f[int(c)] for c in k])[:, None]
+    seg = np.repeat(np.arange(len(k)), k)
+    return np.concatenate([Q[:1], Q[:-1][seg] + F * dQ[seg]]), float((travel / k).max())
 
 
 def check_path(scene, Q, rho=None) -> MoveCheck:
