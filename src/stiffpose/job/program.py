@@ -60,9 +60,11 @@ class Move:
         if self.termination not in TERMINATIONS:
             raise InputError(f"move {self.label!r}: termination must be fine or blend, got {self.termination!r}")
         for k in ("q_path", "q_target"):
-            a = np.array(getattr(self, k), float)
-            a.flags.writeable = False
-            object.__setattr__(self, k, a)
+            a = getattr(self, k)
+            if not (type(a) is np.ndarray and a.dtype == np.float64 and a.base is None and not a.flags.writeable):
+                a = np.array(a, float)             # a copy of its own, read-only (a Move's own is reused)
+                a.flags.writeable = False
+                object.__setattr__(self, k, a)
         if not (self.duration_s >= 0 and self.length_m >= 0 and self.speed > 0 and self.blend_m >= 0):
             raise InputError(f"move {self.label!r}: duration, length, blend ≥ 0 and speed > 0 expected")
 
