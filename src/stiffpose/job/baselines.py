@@ -170,9 +170,19 @@ def alternative(moving, scene, holes, stand, lines, optima, home, limits, proces
                 hole_plan, reports=None) -> tuple[dict | None, object]:
     """The job with every hole at its own optimum (within ``process.tolerance``): ``(summary, built)`` —
     its :func:`summary` (``executable`` False with the reason when it cannot be planned) and its
-    :class:`~stiffpose.job.assemble.Built` plan, or ``(None, None)`` when it is the plan ``main`` itself."""
-    keep = [np.flatnonzero(c.objective <= o.objective * (1 + process.tolerance) * (1 + REL_EPS))
-            for c, o in zip(stand, optima)]
+    :class:`~stiffpose.job.assemble.Built` plan, or ``(None, None)`` when it is the plan ``main`` itself:
+    when every hole of ``main`` is already at its own optimum (``main`` is then a plan of the stricter
+    bound, searched over more postures: it is not planned again), or when its plan comes out the same.
+
+    >>> from types import SimpleNamespace as NS
+    >>> at = NS(holes=[NS(deflection=1.0, optimum=1.0), NS(deflection=2.0 * (1 + 1e-7), optimum=2.0)])
+    >>> alternative(None, None, [], [], [], [], None, None, NS(tolerance=0.0), None, None, at, None)
+    (None, None)
+    """
+    tol = (1 + process.tolerance) * (1 + REL_EPS)
+    if all(h.deflection <= h.optimum * tol for h in main.holes):
+        return None, None
+    keep = [np.flatnonzero(c.objective <= o.objective * tol) for c, o in zip(stand, optima)]
     if all(len(k) == len(c.q) for k, c in zip(keep, stand)):
         return None, None
     blocked = []
