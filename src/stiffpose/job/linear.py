@@ -91,11 +91,12 @@ def twins(Q0, T_end) -> tuple[np.ndarray, np.ndarray]:
     K = len(Q0)
     key = np.concatenate([np.round(wrap_angle(Q0), 9), np.round(np.asarray(T_end)[:, :3, :].reshape(K, -1), 9)],
                          axis=1) + 0.0                                      # + 0.0: −0 and 0 alike
-    _, first, inv = np.unique(key, axis=0, return_index=True, return_inverse=True)
-    order = np.argsort(first, kind="stable")                                # keys in the moves' order
-    rank = np.empty_like(order)
-    rank[order] = np.arange(len(order))
-    return first[order], rank[np.ravel(inv)]
+    key = np.ascontiguousarray(key)
+    rows = key.view(np.dtype((np.void, key.itemsize * key.shape[1]))).ravel().tolist()     # a row's bytes
+    seen: dict = {}
+    inv = np.fromiter((seen.setdefault(r, len(seen)) for r in rows), np.int64, K)         # numbered as met
+    first = np.unique(inv, return_index=True)[1]
+    return first, inv
 
 
 def _followed(robot, Q0, T, s, L) -> list[LinearPath]:
