@@ -133,12 +133,15 @@ def _route(moving, scene, holes, stand, lines, optima, home, limits, process, ro
 
 
 def baselines(moving, scene, holes, optima, home, limits, process, routes, hole_plan,
-              reports=None, checked=None) -> tuple[dict, dict]:
+              reports=None, checked=None, known=None) -> tuple[dict, dict]:
     """``({"operator": …, "optimum": …}, built)``: each a :func:`summary` (``executable`` True) or
     ``{"executable": False, "reason": …}``, and the :class:`~stiffpose.job.assemble.Built` plans of those
     that can run; ``holes`` the planned holes in the file's order, ``optima`` their PostureResults;
     ``reports`` the clearance reports already made and ``checked`` the process moves already checked
-    (:func:`~stiffpose.job.assemble.build`)."""
+    (:func:`~stiffpose.job.assemble.build`); ``known`` ``(stand, lines)`` the job's candidates and their
+    linear moves per hole: a baseline's posture among them (the same floats) takes its standoff and
+    linear moves from there instead of following them again."""
+    found = [{ln[0][0].tobytes(): k for k, ln in enumerate(lines)} for lines in known[1]] if known else None
     out, plans = {}, {}
     taught = None
     for name in ("operator", "optimum"):
@@ -154,8 +157,13 @@ def baselines(moving, scene, holes, optima, home, limits, process, routes, hole_
                     if q is None:
                         raise InfeasibleError(rest[0])
                     b, obj = rest
-                cands.append(standoffs(scene.robot, Candidates(np.asarray(q)[None], np.array([obj]), np.array([b]), o),
-                                       h, process))
+                k = found[n].get(np.asarray(q, float).tobytes()) if found else None
+                if k is not None:
+                    st = known[0][n]
+                    cands.append((Candidates(st.q[k:k + 1], np.array([obj]), np.array([b]), o), [known[1][n][k]]))
+                else:
+                    cands.append(standoffs(scene.robot, Candidates(np.asarray(q)[None], np.array([obj]), np.array([b]), o),
+                                           h, process))
             stand, lines = [c for c, _ in cands], [ln for _, ln in cands]
             n = len(holes)
             built = _route(moving, scene, holes, stand, lines, optima, home, limits, process, routes, hole_plan,

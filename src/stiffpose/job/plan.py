@@ -274,7 +274,7 @@ def _plan(scene, holes, home, limits, process, objective, say) -> JobPlan:
         alt, alt_built = alternative(moving, scene, *sub, home, limits, process, routes, checked, built, HolePlan,
                                      reports)
     base, compared = baselines(moving, scene, sub[0], sub[3], home, limits, process, routes, HolePlan, reports,
-                               checked)
+                               checked, known=(sub[1], sub[2]))
     if alt_built is not None:
         compared["alternative"] = alt_built
     lap("alternative and baselines")
