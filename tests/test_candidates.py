@@ -77,6 +77,20 @@ def test_free_postures_is_the_check_of_each_posture(cell):
     assert np.array_equal(free_postures(cs, q), want)
     skip = np.arange(len(q)) % 3 == 0
     assert np.array_equal(free_postures(cs, q, skip=skip), want & ~skip)
+    # answers kept in ``verdicts``: a second batch (the skipped ones, a turn of J6 by 2π) checks only the
+    # postures it has not seen, and answers the rest as the first batch did
+    verdicts = {}
+    assert np.array_equal(free_postures(cs, q, skip=skip, verdicts=verdicts), want & ~skip)
+    assert len(verdicts) == len(np.unique(np.round(np.angle(np.exp(1j * q[~skip])), 9) + 0.0, axis=0))
+    seen = []
+    real = cs.feasible
+    cs_count = type("Counting", (), {"robot": cs.robot, "body_poses": cs.body_poses, "lower_bounds": cs.lower_bounds,
+                                     "feasible": lambda self, x, *a, **k: seen.append(x) or real(x, *a, **k)})()
+    turned = q + np.r_[np.zeros(5), 2 * np.pi]
+    assert np.array_equal(free_postures(cs_count, turned, verdicts=verdicts), want)
+    keys = {np.round(np.angle(np.exp(1j * x)), 9).tobytes() for x in q[skip]} - \
+        {np.round(np.angle(np.exp(1j * x)), 9).tobytes() for x in q[~skip]}
+    assert 0 < len({np.round(np.angle(np.exp(1j * x)), 9).tobytes() for x in seen}) <= len(keys)
 
 
 def _reference(cell, hole, opt, step):

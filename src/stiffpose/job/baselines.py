@@ -71,10 +71,11 @@ def operator_posture(scene, hole, optimum, home):
 CHUNK = 32
 
 
-def operator_postures(scene, holes, optima, home) -> list:
+def operator_postures(scene, holes, optima, home, verdicts=None) -> list:
     """:func:`operator_posture` of every hole, :data:`CHUNK` holes at a time through the posture search's
     stages (as :func:`~stiffpose.job.sequence.job_candidates`: one sample, one screen per objective,
-    one collision pass per chunk; each hole's postures in the same order as alone)."""
+    one collision pass per chunk; each hole's postures in the same order as alone); ``verdicts`` the
+    collision answers already known on this scene (the job's candidates': :func:`job_candidates`)."""
     out = []
     for a in range(0, len(holes), CHUNK):
         hs, os_ = holes[a:a + CHUNK], optima[a:a + CHUNK]
@@ -87,7 +88,8 @@ def operator_postures(scene, holes, optima, home) -> list:
             for i, c in zip(k, screen(scene, [sets[i] for i in k], [hs[i] for i in k], name)):
                 sets[i] = c
         rows = [(c.q[c.feasible], c.branch[c.feasible], c.objective[c.feasible]) for c in sets]
-        ok = free_postures(scene.collision(), np.concatenate([r[0] for r in rows]).reshape(-1, scene.robot.n))
+        ok = free_postures(scene.collision(), np.concatenate([r[0] for r in rows]).reshape(-1, scene.robot.n),
+                           verdicts=verdicts)
         cuts = np.cumsum([len(r[0]) for r in rows])[:-1]
         for (q, br, obj), hole, f in zip(rows, hs, np.split(ok, cuts)):
             q, br, obj = q[f], br[f], obj[f]
@@ -133,14 +135,15 @@ def _route(moving, scene, holes, stand, lines, optima, home, limits, process, ro
 
 
 def baselines(moving, scene, holes, optima, home, limits, process, routes, hole_plan,
-              reports=None, checked=None, known=None) -> tuple[dict, dict]:
+              reports=None, checked=None, known=None, verdicts=None) -> tuple[dict, dict]:
     """``({"operator": …, "optimum": …}, built)``: each a :func:`summary` (``executable`` True) or
     ``{"executable": False, "reason": …}``, and the :class:`~stiffpose.job.assemble.Built` plans of those
     that can run; ``holes`` the planned holes in the file's order, ``optima`` their PostureResults;
     ``reports`` the clearance reports already made and ``checked`` the process moves already checked
     (:func:`~stiffpose.job.assemble.build`); ``known`` ``(stand, lines)`` the job's candidates and their
     linear moves per hole: a baseline's posture among them (the same floats) takes its standoff and
-    linear moves from there instead of following them again."""
+    linear moves from there instead of following them again; ``verdicts`` the job's collision answers
+    (:func:`operator_postures`)."""
     found = [{ln[0][0].tobytes(): k for k, ln in enumerate(lines)} for lines in known[1]] if known else None
     out, plans = {}, {}
     taught = None
@@ -152,7 +155,7 @@ def baselines(moving, scene, holes, optima, home, limits, process, routes, hole_
                     q, b, obj = o.q, o.branch, o.objective
                 else:
                     if taught is None:
-                        taught = operator_postures(scene, holes, optima, home)
+                        taught = operator_postures(scene, holes, optima, home, verdicts)
                     q, *rest = taught[n]
                     if q is None:
                         raise InfeasibleError(rest[0])

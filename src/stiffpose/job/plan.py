@@ -225,9 +225,9 @@ def _plan(scene, holes, home, limits, process, objective, say) -> JobPlan:
     lap("postures")
     kept = [i for i in range(len(holes)) if i not in skipped]
     bound = dict(zip(kept, process.bounds([optima[i].objective for i in kept]))) if kept else {}
-    stand, lines = {}, {}
+    stand, lines, verdicts = {}, {}, {}           # verdicts: the collision stage's answers, kept for the baselines
     cands = dict(zip(kept, job_candidates(scene, [holes[i] for i in kept], [optima[i] for i in kept], 0.0,
-                                          process.gamma_step_deg, [bound[i] for i in kept])))
+                                          process.gamma_step_deg, [bound[i] for i in kept], verdicts)))
     for n, i in enumerate(kept):
         c = cands[i]
         try:
@@ -274,7 +274,7 @@ def _plan(scene, holes, home, limits, process, objective, say) -> JobPlan:
         alt, alt_built = alternative(moving, scene, *sub, home, limits, process, routes, checked, built, HolePlan,
                                      reports)
     base, compared = baselines(moving, scene, sub[0], sub[3], home, limits, process, routes, HolePlan, reports,
-                               checked, known=(sub[1], sub[2]))
+                               checked, known=(sub[1], sub[2]), verdicts=verdicts)
     if alt_built is not None:
         compared["alternative"] = alt_built
     lap("alternative and baselines")

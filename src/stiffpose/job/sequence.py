@@ -57,14 +57,15 @@ def hole_candidates(scene, hole, optimum, tolerance: float = 0.0, gamma_step_deg
 
 
 def job_candidates(scene, holes, optima, tolerance: float = 0.0, gamma_step_deg: float = JOB_GAMMA_STEP,
-                   bounds=None) -> list[Candidates]:
+                   bounds=None, verdicts=None) -> list[Candidates]:
     """:func:`hole_candidates` of every hole (``optima`` their PostureResults, ``bounds`` their deflection
     bounds [m] or None), :data:`CHUNK` holes at a time through the posture search's stages
     (:mod:`stiffpose.planning.candidates`) along each optimum's axis:
     :func:`~stiffpose.planning.candidates.sample` (every winding) and
     :func:`~stiffpose.planning.candidates.screen`, the bound, then the collision stage
     (:func:`~stiffpose.planning.search.free_postures`) — not for an optimum's own posture and its twins,
-    which the planner verified (they are the optimum, kept first)."""
+    which the planner verified (they are the optimum, kept first); ``verdicts`` the collision stage's
+    answers kept for later batches of the same scene (:func:`~stiffpose.planning.search.free_postures`)."""
     g = np.deg2rad(np.arange(0.0, 360.0, gamma_step_deg))
     out = []
     for a in range(0, len(holes), CHUNK):
@@ -85,7 +86,7 @@ def job_candidates(scene, holes, optima, tolerance: float = 0.0, gamma_step_deg:
                 q, br, obj = q[keep], br[keep], obj[keep]
             rows.append((q, br, obj, np.all(np.round(q, 9) == np.round(np.asarray(o.q, float), 9), axis=-1)))
         ok = free_postures(scene.collision(), np.concatenate([r[0] for r in rows]).reshape(-1, scene.robot.n),
-                           skip=np.concatenate([r[3] for r in rows]))
+                           skip=np.concatenate([r[3] for r in rows]), verdicts=verdicts)
         cuts = np.cumsum([len(r[0]) for r in rows])[:-1]
         for (q, br, obj, _), o, f in zip(rows, os_, np.split(ok, cuts)):
             q = np.vstack([o.q[None], q[f]])

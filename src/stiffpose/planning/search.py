@@ -224,7 +224,7 @@ class Search:
         return None
 
 
-def free_postures(cs, q, skip=None) -> np.ndarray:
+def free_postures(cs, q, skip=None, verdicts=None) -> np.ndarray:
     """The collision stage for a batch: ``(K,)`` bool, posture k of ``q (K, n)`` [rad] keeps the clearance
     and touches nothing (:meth:`~stiffpose.collision.scene.CollisionScene.feasible`, exact).
 
@@ -234,6 +234,8 @@ def free_postures(cs, q, skip=None) -> np.ndarray:
     posture ``q[:-1]`` — the γ turns of a TCP on J6's axis share it — so that only the pairs of the last
     link and the tool are checked per posture.  Sphere bounds for all in one call.  ``skip (K,)`` bool:
     postures not to check (False in the answer: those verified already, or dropped anyway).
+    ``verdicts``: a dict of the answers already known on this scene, by that key (filled here: a later
+    batch of the same scene — a job's operator postures after its candidates — checks only the new ones).
 
     >>> import stiffpose as sp
     >>> s = sp.load_scenario(sp.data_root() / "scenarios/cells/m10ia_drilling_cell.toml")
@@ -248,18 +250,27 @@ def free_postures(cs, q, skip=None) -> np.ndarray:
         return ok
     key = np.round(np.angle(np.exp(1j * q[todo])), 9) + 0.0                   # + 0.0: −0 and 0 alike
     _, first, inv = np.unique(key, axis=0, return_index=True, return_inverse=True)
-    rep = todo[first]                                                         # one posture per key
-    P = cs.body_poses(q[rep])
-    lo, ls = (np.concatenate(x) for x in zip(*[cs.lower_bounds(q[rep[a:a + LB_ROWS]], poses=P[a:a + LB_ROWS])
-                                                for a in range(0, len(rep), LB_ROWS)]))
-    arm: dict = {}
-    free = np.zeros(len(rep), dtype=bool)
-    for m, i in enumerate(rep):
-        lb = (lo[m], ls[m])
-        ak = key[first[m], :-1].tobytes()
-        if ak not in arm:
-            arm[ak] = cs.feasible(q[i], lb, part="arm", poses=P[m])
-        free[m] = arm[ak] and cs.feasible(q[i], lb, part="wrist", poses=P[m])
+    verdicts = {} if verdicts is None else verdicts
+    kb = [key[f].tobytes() for f in first]
+    free = np.array([verdicts.get(b, False) for b in kb], dtype=bool)
+    new = np.array([b not in verdicts for b in kb], dtype=bool)
+    rep = todo[first[new]]                                                    # one posture per new key
+    if len(rep):
+        P = cs.body_poses(q[rep])
+        lo, ls = (np.concatenate(x) for x in zip(*[cs.lower_bounds(q[rep[a:a + LB_ROWS]], poses=P[a:a + LB_ROWS])
+                                                    for a in range(0, len(rep), LB_ROWS)]))
+        arm: dict = {}
+        got = np.zeros(len(rep), dtype=bool)
+        rk = key[first[new]]
+        for m, i in enumerate(rep):
+            lb = (lo[m], ls[m])
+            ak = rk[m, :-1].tobytes()
+            if ak not in arm:
+                arm[ak] = cs.feasible(q[i], lb, part="arm", poses=P[m])
+            got[m] = arm[ak] and cs.feasible(q[i], lb, part="wrist", poses=P[m])
+        free[new] = got
+        for b, v in zip((b for b, n in zip(kb, new) if n), got.tolist()):
+            verdicts[b] = v
     ok[todo] = free[np.ravel(inv)]
     return ok
 
