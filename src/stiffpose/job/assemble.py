@@ -161,7 +161,7 @@ def build(scene, holes, stand, lines, optima, seq, vias_of, home, limits, proces
         if key not in reports:                     # the distance to the cell (self-collision: proven free)
             reports[key] = cs.obstacle_clearance(Qh[m])
         clearance, closest = reports[key]
-        plans.append(hole_plan(holes[h], Qh[m], stand[h].q[k], Qb[m], int(stand[h].branch[k]),
+        plans.append(hole_plan(holes[h], Qh[m], stand[h].q[k].copy(), Qb[m], int(stand[h].branch[k]),
                                float(stand[h].objective[k]), float(optima[h].objective), comp.q_command[m],
                                comp_b.q_command[m], float(comp.error_before[m]), float(comp.error_after[m]),
                                bool(comp.converged[m] and comp_b.converged[m]), clearance,
