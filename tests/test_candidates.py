@@ -83,9 +83,15 @@ def test_free_postures_is_the_check_of_each_posture(cell):
     assert np.array_equal(free_postures(cs, q, skip=skip, verdicts=verdicts), want & ~skip)
     assert len(verdicts) == len(np.unique(np.round(np.angle(np.exp(1j * q[~skip])), 9) + 0.0, axis=0))
     seen = []
-    real = cs.feasible
-    cs_count = type("Counting", (), {"robot": cs.robot, "body_poses": cs.body_poses, "lower_bounds": cs.lower_bounds,
-                                     "feasible": lambda self, x, *a, **k: seen.append(x) or real(x, *a, **k)})()
+
+    class Counting:                                           # the scene, its exact checks counted
+        def __getattr__(self, name):
+            return getattr(cs, name)
+
+        def feasible(self, x, *a, **k):
+            seen.append(x)
+            return cs.feasible(x, *a, **k)
+    cs_count = Counting()
     turned = q + np.r_[np.zeros(5), 2 * np.pi]
     assert np.array_equal(free_postures(cs_count, turned, verdicts=verdicts), want)
     keys = {np.round(np.angle(np.exp(1j * x)), 9).tobytes() for x in q[skip]} - \

@@ -31,6 +31,7 @@ import numpy as np
 
 from stiffpose.collision import clearance, distance
 from stiffpose.collision.distance import HULL_SLACK
+from stiffpose.collision.envelope import turn_envelopes
 from stiffpose.collision.geometry import ADJACENT, Body, fcl_transform, make_body
 from stiffpose.collision.objects import ClearanceReport, LazyObjects
 from stiffpose.collision.sweep import body_joints, sweep_radii
@@ -67,6 +68,8 @@ class CollisionScene:
         self._sweep.setflags(write=False)
         #: ``(B, n)`` bool, read-only: the joints that move each body (:func:`~stiffpose.collision.sweep.body_joints`)
         self.body_joints = body_joints(self._frame_of, r.n)
+        #: the cylinders about the last joint's axis (:func:`~stiffpose.collision.envelope.turn_envelopes`)
+        self.turn_envelopes = turn_envelopes(self.bodies, self._frame_of, self._place, self.self_pairs, r.n)
         from stiffpose.collision.core import core_cylinders
         from stiffpose.collision.drill import drill_core
         cores = core_cylinders(self, named=True)

@@ -9,6 +9,7 @@ import numpy as np
 from stiffpose.analysis.objectives import on_axis_tool
 from stiffpose.analysis.singularity import within_margins
 from stiffpose.collision.core import core_hits_arm
+from stiffpose.collision.envelope import turn_bounds
 from stiffpose.frames import rot_z, transform
 from stiffpose.kinematics import follow, nearest_winding
 from stiffpose.planning.candidates import sample, screen
@@ -232,7 +233,9 @@ def free_postures(cs, q, skip=None, verdicts=None) -> np.ndarray:
     (−π, π] (the 2π windings of one posture: the same bodies in the same places) share one answer, and
     their pairs without the last body group (link_1 … link_5 of a 6-axis arm) are decided once per arm
     posture ``q[:-1]`` — the γ turns of a TCP on J6's axis share it — so that only the pairs of the last
-    link and the tool are checked per posture.  Sphere bounds for all in one call.  ``skip (K,)`` bool:
+    link and the tool are checked per posture, and those with a bound at every turn of J6 that clears
+    them (:func:`~stiffpose.collision.envelope.turn_bounds`, measured once per arm posture) not even
+    those.  Sphere bounds for all in one call.  ``skip (K,)`` bool:
     postures not to check (False in the answer: those verified already, or dropped anyway).
     ``verdicts``: a dict of the answers already known on this scene, by that key (filled here: a later
     batch of the same scene — a job's operator postures after its candidates — checks only the new ones).
@@ -265,9 +268,10 @@ def free_postures(cs, q, skip=None, verdicts=None) -> np.ndarray:
         for m, i in enumerate(rep):
             lb = (lo[m], ls[m])
             ak = rk[m, :-1].tobytes()
-            if ak not in arm:
-                arm[ak] = cs.feasible(q[i], lb, part="arm", poses=P[m])
-            got[m] = arm[ak] and cs.feasible(q[i], lb, part="wrist", poses=P[m])
+            if ak not in arm:                # the arm, and the last link's pairs at every turn of J6
+                arm[ak] = cs.feasible(q[i], lb, part="arm", poses=P[m]) and turn_bounds(cs, P[m])
+            got[m] = arm[ak] is not False and cs.feasible(q[i], (lb[0], np.maximum(lb[1], arm[ak])), part="wrist",
+                                                          poses=P[m])
         free[new] = got
         for b, v in zip((b for b, n in zip(kb, new) if n), got.tolist()):
             verdicts[b] = v
