@@ -1,8 +1,9 @@
 """The worktable placement search (docs/method.md §9): Sobol samples over the variables that vary,
 compass searches from the best distinct samples (coarse, along the axes), the best of them carried on
 to a fine tolerance (polling turned bases), ``hops`` rounds of samples around the best so far with
-fine searches from the best of them (where the problem asks), a floor map; every batch through a
-``concurrent.futures.Executor``.
+fine searches from the best of them (where the problem asks), where more than x, y and yaw vary the
+same again in coordinates about J1 with a walk between basins (:func:`j1_searches`), a floor map;
+every batch through a ``concurrent.futures.Executor``.
 
 Deterministic: every limit counts samples, halvings or rounds, never seconds; processes start only
 when the caller asks (``workers=N`` or an executor), so the answer is the same bytes on a quiet and on
@@ -10,7 +11,6 @@ a loaded machine, in process or through a pool."""
 
 from __future__ import annotations
 
-import warnings
 from concurrent.futures import Executor
 from concurrent.futures.process import BrokenProcessPool
 from contextlib import ExitStack
@@ -18,7 +18,10 @@ from contextlib import ExitStack
 import numpy as np
 
 from stiffpose.errors import InputError, WorkerError
+from stiffpose.planning import basins
+from stiffpose.planning.basins import sobol_box
 from stiffpose.planning.compass import compass, distinct_starts
+from stiffpose.planning.j1 import applies, j1_centre, reduced_box, to_pose, to_reduced
 from stiffpose.planning.placement import (
     PlacementProblem,
     PlacementResult,
@@ -46,6 +49,12 @@ TURN_TOL = 1e-3
 #: range) from the HOP_STARTS best of them lying more than HOP_RADIUS / 4 of a range apart — where
 #: several placements of nearly the same objective lie close together (a minimax of holes that balance)
 HOP_SAMPLES, HOP_RADIUS, HOP_SLACK, HOP_STARTS = 64, 1 / 8, 0.02, 3
+#: the search about J1 (j1_searches), where x, y and a full turn of yaw vary and more than these three
+#: do: J1_SAMPLES Sobol points per variable beyond three, coarse compass searches from the J1_STARTS best
+#: distinct per variable beyond two, the J1_FAMILIES best distinct results walked for J1_ROUNDS rounds
+J1_SAMPLES, J1_STARTS, J1_FAMILIES, J1_ROUNDS = 128, 3, 3, 16
+#: the walk's compass searches stop at J1_WALK × FINE of each span; its answer is searched on to FINE
+J1_WALK = 8
 #: a cap on any one compass search's rounds (each round polls every variable up and down)
 MAX_ROUNDS = 60
 #: the message for a pool whose workers died (in a script, most often the missing main guard)
@@ -141,6 +150,7 @@ def place_worktable(problem: PlacementProblem, *, executor: Executor | None = No
     dims = int((span > 0).sum())
     n_total = (problem.samples + (problem.refine_starts * (problem.refine_steps + 2) + 8) * 2 * dims
                + problem.hops * (HOP_SAMPLES + HOP_STARTS * 12 * 2 * dims)
+               + (dims > 3) * (J1_SAMPLES * (dims - 3) + J1_STARTS * (dims - 2) * 100 + J1_ROUNDS * 300)
                + problem.map_steps ** 2 + 1)                 # an estimate: the bar's length
     shown = ExitStack()                                   # the progress bar, closed in the finally below
     tick = counter(shown.enter_context(reporter(progress)), "placing the worktable", n_total)
@@ -155,6 +165,7 @@ def place_worktable(problem: PlacementProblem, *, executor: Executor | None = No
         naive = naive_pose(problem)
         evals = evaluate(np.vstack([naive[None], sobol_poses(problem, seed)]))
         local_searches(problem, evaluate, hist)
+        j1_searches(problem, evaluate, hist, seed)
         hops(problem, evaluate, hist, seed)
         fmap = floor_map(problem, evaluate, hist)
         tick.finish()
@@ -178,18 +189,9 @@ def place_worktable(problem: PlacementProblem, *, executor: Executor | None = No
 def sobol_poses(problem: PlacementProblem, seed: int = 0, n: int | None = None, box=None) -> np.ndarray:
     """``n`` (default ``problem.samples``) scrambled-Sobol poses ``(n, 6)`` over the variables that
     vary (the others at their fixed value), for the scrambling ``seed``; in ``box`` = ``(lo, hi)``
-    (6,) each, default the problem's bounds."""
-    from scipy.stats import qmc
-    n = problem.samples if n is None else n
+    (6,) each, default the problem's bounds (:func:`~stiffpose.planning.basins.sobol_box`)."""
     lo, hi = problem.bounds() if box is None else box
-    span = hi - lo
-    active = np.flatnonzero(span > 0)                     # Sobol over the variables that vary only
-    with warnings.catch_warnings():                      # "balance properties … power of 2": fine here
-        warnings.simplefilter("ignore", UserWarning)
-        pts = qmc.Sobol(d=max(len(active), 1), scramble=True, seed=seed).random(n)
-    cand = np.tile(lo, (n, 1))
-    cand[:, active] = lo[active] + pts[:, :len(active)] * span[active]
-    return cand
+    return sobol_box(problem.samples if n is None else n, lo, hi, seed)
 
 
 def _steps(problem: PlacementProblem):
@@ -213,6 +215,43 @@ def local_searches(problem: PlacementProblem, evaluate, hist: list) -> None:
     for r in local:
         if problem.refine_steps > 0 and r.objective <= top * (1 + BAND):
             compass(evaluate, r.pose, r.objective, r.step, lo, hi, fine, MAX_ROUNDS, TURN[1], period)
+
+
+def j1_searches(problem: PlacementProblem, evaluate, hist: list, seed: int = 0) -> None:
+    """Where :func:`~stiffpose.planning.j1.applies` and more than x, y and yaw vary: a multi-start in the
+    reduced coordinates about J1 (:mod:`stiffpose.planning.j1`: the turn about the axis that leaves the
+    objective alike is not searched) and a walk between its basins (:mod:`stiffpose.planning.basins`).
+    :data:`J1_SAMPLES` × (dims − 3) Sobol points of the reduced box (scrambling ``(seed, 1)``); coarse
+    compass searches (as in :func:`local_searches`) from the :data:`J1_STARTS` × (dims − 2) best distinct
+    of them and of the reduced images of ``hist``, those within :data:`BAND` of the best carried on to
+    :data:`FINE`; the :data:`J1_FAMILIES` best distinct results walked for :data:`J1_ROUNDS` rounds
+    (scrambling ``(seed, 2, round)``).  Every answer goes to ``hist`` as a full pose."""
+    lo, hi = problem.bounds()
+    dims = int((hi - lo > 0).sum())
+    centre = j1_centre(problem.scenario.robot) if applies(problem) and dims > 3 and problem.refine_steps else None
+    if centre is None:
+        return
+    rlo, rhi = reduced_box(problem, centre)
+    span = rhi - rlo
+    period = np.where(np.arange(6) == 2, 2 * np.pi, 0.0)                 # the relative heading wraps
+    step0, coarse = span * STEP0, span * STEP0 / 2 ** problem.refine_steps
+
+    def ev(U, cutoff=np.inf):                                             # reduced vectors → answers
+        full = [to_pose(problem, centre, u) for u in U]
+        res = iter(evaluate([f for f in full if f is not None], cutoff))
+        return [(np.asarray(u, float), *((np.inf, "outside the box") if f is None else next(res)[1:]))
+                for u, f in zip(U, full)]
+    mine = [(u, o) for u, o, _ in ev(list(sobol_box(J1_SAMPLES * (dims - 3), rlo, rhi, (seed, 1))))]
+    pool = [(to_reduced(centre, p), o) for p, o in hist if np.isfinite(o)] + mine
+    local = [compass(ev, p0, o0, step0, rlo, rhi, coarse, MAX_ROUNDS, TURN[0], period)
+             for p0, o0 in distinct_starts(pool, J1_STARTS * (dims - 2), span, STEP0, period)]
+    top = min((r.objective for r in local), default=np.inf)
+    done = [compass(ev, r.pose, r.objective, r.step, rlo, rhi, span * FINE, MAX_ROUNDS, TURN[1], period)
+            if problem.refine_steps > 0 and r.objective <= top * (1 + BAND) else r for r in local]
+    fams = distinct_starts([(r.pose, r.objective) for r in done], J1_FAMILIES, span, basins.RADIUS, period)
+    u, o = basins.walk(ev, fams, rlo, rhi, span, period, span * FINE * J1_WALK, J1_ROUNDS, (seed, 2))
+    if np.isfinite(o):
+        compass(ev, u, o, span * FINE * J1_WALK, rlo, rhi, span * FINE, MAX_ROUNDS, TURN[1], period)
 
 
 def hops(problem: PlacementProblem, evaluate, hist: list, seed: int = 0) -> None:
