@@ -438,19 +438,15 @@ def placement_search():
 
 
 def _fixture_basins(ref: dict, doc: str) -> dict:
-    """The fixture problem without its hops, the reference's placement, and both placements' distance
-    from J1's axis and heading relative to it (the same basin, turned about J1)."""
+    """The reference's placement of the fixture problem, and both its and the search's distance from
+    J1's axis and heading relative to it (the same basin, turned about J1)."""
     from placement_reference import PROBLEMS
     job = sp.load_problem(PROBLEMS["fixture_placement"])
-    r0, r = sp.place_worktable(replace(job.spec, hops=0)), runs.placed(PROBLEMS["fixture_placement"])
-    v, gap = ref["variables"], r0.objective / ref["objective_m"] - 1
+    r, v = runs.placed(PROBLEMS["fixture_placement"]), ref["variables"]
 
     def deg(a, digits=1):
         return f"{np.rad2deg(a):.{digits}f}°".replace("-", "−")
-    text = f"({r0.objective * 1e6:.4f} µm, {r0.evaluations} placements)"
-    out = {"fixture without hops objective": (r0.objective, 1e-6, doc, text),
-           "fixture without hops gap": (gap, 1e-4, doc, f"stops +{100 * gap:.3f} % above it"),
-           "fixture reference pose": (v[2], 1e-9, doc, f"x = {v[0]:.3f} m, y = {v[1]:.3f} m, ".replace("-", "−") + f"yaw = {deg(v[2])}, "
+    out = {"fixture reference pose": (v[2], 1e-9, doc, f"x = {v[0]:.3f} m, y = {v[1]:.3f} m, ".replace("-", "−") + f"yaw = {deg(v[2])}, "
                                                       f"z = {v[3]:.3f} m, tilt {deg(v[5])}")}
     c = job.spec.scenario.robot.chain.T_base[:2, 3]                 # J1's axis (vertical in this cell)
     for who, w in (("reference", np.asarray(v)), ("answer", r.variables)):

@@ -18,8 +18,8 @@ import stiffpose as sp
 from conftest import ROOT
 from placement_reference import PROBLEMS, STORE, reference_objective
 
-#: the gap allowed to the dense reference on every problem (the fixture problem's file asks for three
-#: hops to get there: without them its search stops 0.358 % above, docs/placement.md)
+#: the gap allowed to the dense reference on every problem (the fixture problem with the default
+#: settings: no hops; the search about J1 gets it there, docs/placement.md)
 GAP = 0.001
 
 
@@ -31,6 +31,18 @@ def test_search_within_a_tenth_of_a_percent_of_the_dense_reference(name):
     r = runs.placed(path)                   # sp.place_worktable, searched once per session (benchmarks/runs.py)
     assert r.objective <= ref["objective_m"] * (1 + GAP), (r.objective, ref)
     assert reference_objective(path, r.variables) == pytest.approx(r.objective, rel=1e-9)
+
+
+def test_the_fixture_search_needs_no_hops():
+    """The fixture problem's file leaves every search setting but the samples' at its default (no
+    hops), and its search is within 0.1 % of the reference — with the bundled scrambling (seed 0) and
+    with seed 3, where the search before the one about J1 stopped 1.2 % above even with six hops."""
+    ref = json.loads(STORE.read_text())["fixture_placement"]
+    job = sp.load_problem(PROBLEMS["fixture_placement"])
+    assert job.spec.hops == 0
+    assert runs.placed(str(PROBLEMS["fixture_placement"])).objective <= ref["objective_m"] * (1 + GAP)
+    r = sp.place_worktable(job, seed=3, workers=2)
+    assert r.objective <= ref["objective_m"] * (1 + GAP), r.objective
 
 
 def test_a_turn_about_j1_keeps_the_fixture_objective():
