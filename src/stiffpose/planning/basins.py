@@ -65,7 +65,7 @@ def walk(evaluate, starts, lo, hi, span, period, tol, rounds: int, seed) -> tupl
     its samples with ``(*seed, k)``.  Returns the best ``(u, objective)`` found (the best start if
     nothing beats it).  Every evaluation goes through ``evaluate``."""
     lo, hi, span = (np.asarray(a, float) for a in (lo, hi, span))
-    fams = [[np.asarray(u, float), float(o), 0, RADIUS] for u, o in starts if np.isfinite(o)]
+    fams = [[np.asarray(u, float), float(o), 0] for u, o in starts if np.isfinite(o)]
     for k in range(rounds if fams else 0):        # fam: [u, objective, rounds in a row that found nothing]
         ready = [f for f in fams if f[2] < IDLE] or fams
         fam = min(ready, key=lambda f: f[1])             # the first of equals: the list is in rank order
