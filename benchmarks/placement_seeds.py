@@ -15,8 +15,9 @@ import argparse
 import json
 import time
 
-import stiffpose as sp
 from placement_reference import PROBLEMS, STORE
+
+import stiffpose as sp
 
 
 def seeds(text: str) -> list[int]:

@@ -4,11 +4,11 @@ vector of a pose and back, and a turn about J1 that leaves the fixture problem's
 
 import numpy as np
 import pytest
+from conftest import ROOT
 
 import stiffpose as sp
 from stiffpose.planning.j1 import applies, j1_centre, reduced_box, to_pose, to_reduced, turn_in_box
 from stiffpose.planning.placement import placement_objective
-from conftest import ROOT
 
 
 def test_the_j1_axis_of_a_moved_base_moves_with_it():
