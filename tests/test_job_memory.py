@@ -121,3 +121,17 @@ def test_the_trajectory_is_written_point_by_point_as_json_dumps_would(drill_job_
     text = "".join(pieces)
     assert text == json.dumps(trajectory_msg(prog, r), indent=1) + "\n"
     assert len(pieces) == len(json.loads(text)["points"]) + 2 and max(map(len, pieces)) < 2000
+
+
+def test_a_trajectory_point_is_written_as_json_dumps_writes_it():
+    """The point text written out (json's indenting encoder is pure Python) against ``json.dumps`` on
+    2000 random points: magnitudes 1e-20 … 1e20, 0 to 7 joints, NaN and ±inf (``allow_nan``), −0.0."""
+    from stiffpose.output.trajectory import _point, _point_text
+    rng = np.random.default_rng(0)
+    for i in range(2000):
+        n = int(rng.integers(0, 8))
+        a = [rng.normal(0, 10 ** rng.uniform(-20, 20), n) for _ in range(3)]
+        if n and i % 7 == 0:
+            a[1][0], a[2][-1], a[0][0] = np.nan, -np.inf, -0.0
+        p = _point(float(rng.uniform(0, 1e4)), *a)
+        assert _point_text(p) == "\n".join("  " + line for line in json.dumps(p, indent=1).split("\n"))

@@ -188,6 +188,25 @@ def trajectory_json(program, robot):
     yield head[:-len("[]\n}")] + "["
     sep = "\n"
     for s in iter_samples(program, robot):
-        yield sep + "\n".join("  " + line for line in json.dumps(_point(*s), indent=1).split("\n"))
+        yield sep + _point_text(_point(*s))
         sep = ",\n"
     yield ("]" if sep == "\n" else "\n ]") + "\n}\n"
+
+
+def _number(x) -> str:
+    """A number as ``json.dumps`` writes it (``float.__repr__``; NaN, Infinity, -Infinity)."""
+    if isinstance(x, float):
+        return repr(x) if x == x and abs(x) != float("inf") else ("NaN" if x != x else "Infinity" if x > 0 else "-Infinity")
+    return str(int(x))
+
+
+def _point_text(p: dict) -> str:
+    """``json.dumps(p, indent=1)`` of a :func:`_point`, every line indented by two more spaces — the same
+    text, written out (json's indenting encoder is pure Python: 55 % of the trajectory's time)."""
+    fields = []
+    for k in ("positions", "velocities", "accelerations", "effort"):
+        v = p[k]
+        fields.append(f'   "{k}": []' if not v else f'   "{k}": [\n' + ",\n".join("    " + _number(x) for x in v) + "\n   ]")
+    t = p["time_from_start"]
+    fields.append(f'   "time_from_start": {{\n    "sec": {_number(t["sec"])},\n    "nanosec": {_number(t["nanosec"])}\n   }}')
+    return "  {\n" + ",\n".join(fields) + "\n  }"
