@@ -49,10 +49,10 @@ def turn_envelopes(bodies, frame_of, place, self_pairs, n: int) -> tuple:
     return tuple(out)
 
 
-def turn_bounds(cs, poses) -> np.ndarray:
+def turn_bounds(cs, poses, pairs=None) -> np.ndarray:
     """``(P_s,)`` [m]: a lower bound on each self pair's distance at every turn of the last joint from the
-    posture whose body poses are ``poses (B, 4, 4)`` (−inf for the pairs without an envelope, 0 where the
-    envelope comes within the hulls' slack).
+    posture whose body poses are ``poses (B, 4, 4)`` (−inf for the pairs without an envelope and those
+    ``pairs (P_s,)`` bool leaves out, 0 where the envelope comes within the hulls' slack).
 
     >>> import stiffpose as sp
     >>> cs = sp.load_scenario(sp.data_root() / "scenarios/cells/m10ia_drilling_cell.toml").collision()
@@ -64,6 +64,8 @@ def turn_bounds(cs, poses) -> np.ndarray:
     out = np.full(len(cs.self_pairs), -np.inf)
     hull = cs.objects(poses, "hull")
     for k, w, o, cyl, T in cs.turn_envelopes:
+        if pairs is not None and not pairs[k]:
+            continue
         d = cs.distance(fcl.CollisionObject(cyl, fcl_transform(poses[w] @ T)), hull[o])
         out[k] = max(d - HULL_SLACK, 0.0)
     return out

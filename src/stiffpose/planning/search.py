@@ -269,9 +269,15 @@ def free_postures(cs, q, skip=None, verdicts=None) -> np.ndarray:
             lb = (lo[m], ls[m])
             ak = rk[m, :-1].tobytes()
             if ak not in arm:                # the arm, and the last link's pairs at every turn of J6
-                arm[ak] = cs.feasible(q[i], lb, part="arm", poses=P[m]) and turn_bounds(cs, P[m])
-            got[m] = arm[ak] is not False and cs.feasible(q[i], (lb[0], np.maximum(lb[1], arm[ak])), part="wrist",
-                                                          poses=P[m])
+                arm[ak] = [cs.feasible(q[i], lb, part="arm", poses=P[m]), np.full(len(ls[m]), -np.inf),
+                           np.zeros(len(ls[m]), bool)]
+            clear, tb, done = arm[ak]
+            if clear:
+                want = ~(lb[1] > 0) & ~done                # measured once a group, for the pairs spheres miss
+                if want.any():
+                    arm[ak][1] = tb = np.maximum(tb, turn_bounds(cs, P[m], want))
+                    done |= want
+            got[m] = clear and cs.feasible(q[i], (lb[0], np.maximum(lb[1], tb)), part="wrist", poses=P[m])
         free[new] = got
         for b, v in zip((b for b, n in zip(kb, new) if n), got.tolist()):
             verdicts[b] = v
