@@ -279,8 +279,7 @@ def free_postures(cs, q, skip=None, verdicts=None) -> np.ndarray:
                     done |= want
             got[m] = clear and cs.feasible(q[i], (lb[0], np.maximum(lb[1], tb)), part="wrist", poses=P[m])
         free[new] = got
-        for b, v in zip((b for b, n in zip(kb, new) if n), got.tolist()):
-            verdicts[b] = v
+        verdicts.update(zip([b for b, n in zip(kb, new) if n], got.tolist()))
     ok[todo] = free[np.ravel(inv)]
     return ok
 
