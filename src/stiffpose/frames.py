@@ -219,3 +219,13 @@ def wrap_angle(a) -> np.ndarray:
     """
     a = np.asarray(a, dtype=float)
     return np.pi - np.mod(np.pi - a, 2 * np.pi)
+
+
+def winding_key(a) -> np.ndarray:
+    """Angles [rad] as a comparison key: wrapped into (−π, π] (:func:`wrap_angle`), rounded to 1e-9 rad,
+    −0 read as 0 — equal for the 2π windings of one value.
+
+    >>> bool(np.array_equal(winding_key([0.1, 3.0]), winding_key([0.1 + 2 * np.pi, 3.0 - 4 * np.pi])))
+    True
+    """
+    return np.round(wrap_angle(a), 9) + 0.0

@@ -12,7 +12,7 @@ import numpy as np
 
 from stiffpose.analysis.objectives import robot_interval
 from stiffpose.errors import InfeasibleError
-from stiffpose.frames import wrap_angle
+from stiffpose.frames import winding_key
 from stiffpose.job.compensate import compensate
 from stiffpose.job.linear import linear_paths
 from stiffpose.job.motion import check_path
@@ -85,7 +85,7 @@ def path_key(path) -> bytes:
     >>> path_key(p) == path_key(p + [0.0, -2 * np.pi]), path_key(p) == path_key(p + 1e-6)
     (True, False)
     """
-    return (np.round(wrap_angle(np.asarray(path, float)), 9) + 0.0).tobytes()          # + 0.0: −0 and 0 alike
+    return winding_key(path).tobytes()
 
 
 @dataclass(frozen=True, eq=False)

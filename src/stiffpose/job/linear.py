@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from stiffpose.frames import wrap_angle
+from stiffpose.frames import winding_key, wrap_angle
 from stiffpose.kinematics.opw_solve import opw_branches
 
 #: TCP step of the interpolation [m]
@@ -89,8 +89,7 @@ def twins(Q0, T_end) -> tuple[np.ndarray, np.ndarray]:
     [[0, 2], [0, 0, 1]]
     """
     K = len(Q0)
-    key = np.concatenate([np.round(wrap_angle(Q0), 9), np.round(np.asarray(T_end)[:, :3, :].reshape(K, -1), 9)],
-                         axis=1) + 0.0                                      # + 0.0: −0 and 0 alike
+    key = np.concatenate([winding_key(Q0), np.round(np.asarray(T_end)[:, :3, :].reshape(K, -1), 9) + 0.0], axis=1)
     key = np.ascontiguousarray(key)
     rows = key.view(np.dtype((np.void, key.itemsize * key.shape[1]))).ravel().tolist()     # a row's bytes
     seen: dict = {}
